@@ -1,0 +1,76 @@
+//! `flowareas mesh SPOOL SLEEVE`: the rotary valve's flow-area table from two meshes and the
+//! manifest beside them.
+
+use hydrosteer_geometry::valve::{self, MANIFEST_FILE, SweepOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `flowareas mesh`.
+#[derive(clap::Args, Debug)]
+pub struct MeshArgs {
+    /// Spool mesh (STL binary or ASCII, or OBJ).
+    pub spool: PathBuf,
+    /// Sleeve mesh (STL binary or ASCII, or OBJ).
+    pub sleeve: PathBuf,
+    /// Valve manifest (default: valve.manifest.toml beside the spool mesh).
+    #[arg(long)]
+    pub manifest: Option<PathBuf>,
+    /// Angle step, degrees.
+    #[arg(long, default_value_t = 0.05)]
+    pub step: f64,
+    /// Half range, degrees: the table covers −range..=+range.
+    #[arg(long, default_value_t = 15.0)]
+    pub range: f64,
+    /// Output folder for rotary_valve.csv and rotary_valve.meta.json.
+    #[arg(long, default_value = "areas")]
+    pub out: PathBuf,
+}
+
+/// Run `flowareas mesh`.
+pub fn run(a: &MeshArgs) -> Result<(), String> {
+    let t0 = Instant::now();
+    let manifest = a.manifest.clone().unwrap_or_else(|| {
+        a.spool
+            .parent()
+            .map(|d| d.join(MANIFEST_FILE))
+            .unwrap_or_else(|| MANIFEST_FILE.into())
+    });
+    if !manifest.exists() {
+        return Err(format!(
+            "{}: no manifest: write one beside the meshes (see docs/flowareas.md) or pass --manifest FILE",
+            manifest.display()
+        ));
+    }
+    let opts = SweepOptions {
+        step_deg: a.step,
+        range_deg: a.range,
+        ..Default::default()
+    };
+    let table =
+        valve::flow_table(&a.spool, &a.sleeve, &manifest, &opts).map_err(|e| e.to_string())?;
+    for w in &table.warnings {
+        eprintln!("flowareas: warning: {w}");
+    }
+    let written = valve::write_table(
+        &table,
+        &a.out,
+        [&a.spool, &a.sleeve, &manifest],
+        &opts,
+        env!("CARGO_PKG_VERSION"),
+    )
+    .map_err(|e| e.to_string())?;
+    let s = &table.summary;
+    println!(
+        "openings: sleeve {:?}, spool {} grooves + {} to tank; {} angles × {} connections in {:.3} s",
+        s.sleeve_per_port,
+        s.spool_grooves,
+        s.spool_tank_openings,
+        table.angles_deg.len(),
+        table.connections.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! `flowareas synth PARAMS --out DIR`: the reference valve's meshes and manifest (or, for a
+//! parameter file with a `[gerotor]` table, the orbit motor's).
+
+use hydrosteer_geometry::valve::{self, SynthOptions, ValveParams};
+use std::path::PathBuf;
+
+/// Arguments of `flowareas synth`.
+#[derive(clap::Args, Debug)]
+pub struct SynthArgs {
+    /// Parameter file (TOML), e.g. meshes/reference_valve.toml.
+    pub params: PathBuf,
+    /// Folder to write the meshes and the manifest into.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Largest distance between facets and the true surface, with unit (overrides the
+    /// parameter file's [resolution] chord_error), e.g. "0.001 mm".
+    #[arg(long)]
+    pub chord_error: Option<String>,
+    /// Refine until each part has at least this many triangles (benchmark meshes).
+    #[arg(long)]
+    pub min_triangles: Option<usize>,
+    /// Write binary STL only, no OBJ.
+    #[arg(long)]
+    pub no_obj: bool,
+}
+
+/// Run `flowareas synth`.
+pub fn run(a: &SynthArgs) -> Result<(), String> {
+    let text = std::fs::read_to_string(&a.params)
+        .map_err(|e| format!("{}: reading failed: {e}", a.params.display()))?;
+    let is_gerotor = toml::from_str::<toml::Table>(&text)
+        .map(|t| t.get("gerotor").is_some_and(|v| v.is_table()))
+        .unwrap_or(false);
+    if is_gerotor {
+        return crate::cmd_gerotor::synth(&a.params, &a.out);
+    }
+    let params = ValveParams::parse(&a.params, &text).map_err(|e| e.to_string())?;
+    let chord_error = match &a.chord_error {
+        Some(s) => Some(valve::units::parse_length(s).map_err(|m| format!("--chord-error: {m}"))?),
+        None => None,
+    };
+    let opts = SynthOptions {
+        chord_error,
+        min_triangles: a.min_triangles,
+        write_obj: !a.no_obj,
+    };
+    let v = valve::reference_valve(&params, &opts)
+        .map_err(|e| format!("{}: {e}", a.params.display()))?;
+    let written = valve::write_reference_valve(&v, &a.out, &opts).map_err(|e| e.to_string())?;
+    println!(
+        "spool {} triangles, sleeve {} triangles",
+        v.spool.triangle_count(),
+        v.sleeve.triangle_count()
+    );
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}

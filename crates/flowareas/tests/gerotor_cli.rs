@@ -1,0 +1,189 @@
+//! `flowareas synth` (gerotor parameters), `flowareas gerotor` and `flowareas plot` on an orbit
+//! table, through the real binary in a temporary folder: the good path and bad input (one
+//! message, non-zero exit, no panic, no table left behind).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn flowareas(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flowareas"))
+        .args(args)
+        .output()
+        .expect("the flowareas binary runs")
+}
+
+fn params() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../meshes/gerotor_60.toml")
+        .display()
+        .to_string()
+}
+
+/// Synthesize the 60 cm³/rev motor into `dir/meshes`.
+fn synth(dir: &Path) -> PathBuf {
+    let meshes = dir.join("meshes");
+    let o = flowareas(&["synth", &params(), "--out", meshes.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    meshes
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A failed run: non-zero, one line on stderr mentioning `needle`, no panic, nothing in `out`.
+fn assert_fails(o: &Output, needle: &str, out: &Path) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "expected failure, got success; stderr: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one message expected: {err}"
+    );
+    assert!(err.contains(needle), "'{needle}' not in: {err}");
+    let left: Vec<_> = std::fs::read_dir(out)
+        .map(|d| d.flatten().collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "files left behind: {left:?}");
+}
+
+#[test]
+fn synth_gerotor_and_plot_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = synth(dir.path());
+    let areas = dir.path().join("areas");
+    let o = flowareas(&[
+        "gerotor",
+        s(&meshes.join("gerotor_orbit_60_rotor.stl")),
+        s(&meshes.join("gerotor_orbit_60_stator.stl")),
+        "--step",
+        "1",
+        "--out",
+        s(&areas),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(areas.join("orbit_60.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 361);
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(areas.join("orbit_60.meta.json")).unwrap())
+            .unwrap();
+    let d = meta["displacement_cm3_per_rev"].as_f64().unwrap();
+    assert!((d - 60.0).abs() < 0.3, "{d}");
+    let o = flowareas(&["plot", s(&areas.join("orbit_60.csv")), "--out", s(&areas)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(areas.join("orbit_60.svg").exists() && areas.join("orbit_60.png").exists());
+    // --name and --manifest.
+    let o = flowareas(&[
+        "gerotor",
+        s(&meshes.join("gerotor_orbit_60_rotor.stl")),
+        s(&meshes.join("gerotor_orbit_60_stator.stl")),
+        "--manifest",
+        s(&meshes.join("gerotor_orbit_60.manifest.toml")),
+        "--step",
+        "2",
+        "--name",
+        "small",
+        "--out",
+        s(&areas),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(areas.join("small.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        181
+    );
+}
+
+#[test]
+fn bad_input_gives_one_message_and_no_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = synth(dir.path());
+    let out = dir.path().join("areas");
+    let rotor = meshes.join("gerotor_orbit_60_rotor.stl");
+    let stator = meshes.join("gerotor_orbit_60_stator.stl");
+    let manifest = meshes.join("gerotor_orbit_60.manifest.toml");
+    let run = |r: &Path, st: &Path, extra: &[&str]| {
+        let mut a = vec!["gerotor", s(r), s(st), "--step", "1", "--out", s(&out)];
+        a.extend_from_slice(extra);
+        flowareas(&a)
+    };
+    // Missing file.
+    assert_fails(
+        &run(
+            &meshes.join("missing_rotor.stl"),
+            &stator,
+            &["--manifest", s(&manifest)],
+        ),
+        "missing_rotor.stl",
+        &out,
+    );
+    // Not a mesh.
+    let text = dir.path().join("notes.stl");
+    std::fs::write(&text, "a shopping list, not a mesh").unwrap();
+    assert_fails(
+        &run(&text, &stator, &["--manifest", s(&manifest)]),
+        "not a mesh",
+        &out,
+    );
+    // Truncated binary STL.
+    let bytes = std::fs::read(&stator).unwrap();
+    let cut = dir.path().join("cut_stator.stl");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    assert_fails(
+        &run(&rotor, &cut, &["--manifest", s(&manifest)]),
+        "truncated",
+        &out,
+    );
+    // No manifest beside a renamed rotor.
+    let lone = dir.path().join("lone.stl");
+    std::fs::copy(&rotor, &lone).unwrap();
+    assert_fails(&run(&lone, &stator, &[]), "manifest.toml", &out);
+    // Wrong manifest.
+    let bad = meshes.join("bad.manifest.toml");
+    let t = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .replace("teeth_internal = 6", "teeth_internal = 5");
+    std::fs::write(&bad, t).unwrap();
+    assert_fails(
+        &run(&rotor, &stator, &["--manifest", s(&bad)]),
+        "teeth_external",
+        &out,
+    );
+    // A rotor that does not fit (eccentricity 4.3 mm declared for a 4 mm gear set).
+    let t = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .replace("\"4.000000 mm\", \"0 mm\"", "\"4.3 mm\", \"0 mm\"");
+    std::fs::write(&bad, t).unwrap();
+    assert_fails(
+        &run(&rotor, &stator, &["--manifest", s(&bad)]),
+        "overlaps",
+        &out,
+    );
+    // A step that does not divide a revolution.
+    let o = flowareas(&[
+        "gerotor",
+        s(&rotor),
+        s(&stator),
+        "--step",
+        "0.7",
+        "--out",
+        s(&out),
+    ]);
+    assert_fails(&o, "divide 360", &out);
+    // Bad generator parameters.
+    let p = dir.path().join("p.toml");
+    std::fs::write(
+        &p,
+        "[gerotor]\nname = \"x\"\ndisplacement = \"60 cm³\"\neccentricity = \"6 mm\"\n",
+    )
+    .unwrap();
+    let synth_out = dir.path().join("synth_out");
+    let o = flowareas(&["synth", s(&p), "--out", s(&synth_out)]);
+    assert_fails(&o, "gerotor.eccentricity", &synth_out);
+}

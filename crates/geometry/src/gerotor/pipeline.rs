@@ -1,0 +1,219 @@
+//! From files to table: read the meshes and the manifest, check that the rotor fits its
+//! stator, sweep a revolution, write `<name>.csv` and `<name>.meta.json`.
+//!
+//! Nothing is written unless every input has been read and checked and the sweep is done;
+//! each file is written atomically.
+
+use super::chambers::GerotorSection;
+use super::commutation::Commutation;
+use super::manifest::GerotorManifest;
+use super::table::{
+    DIRECTION_CONVENTION, OrbitSummary, OrbitTable, steps_per_revolution, summarize, sweep,
+    write_csv,
+};
+use crate::error::GeometryError;
+use crate::mesh::{Mesh, read_mesh};
+use crate::output::{sha256_file, write_atomic};
+use std::path::{Path, PathBuf};
+
+/// A gear set read from its files, ready to sweep.
+#[derive(Debug, Clone)]
+pub struct GerotorSet {
+    /// The manifest.
+    pub manifest: GerotorManifest,
+    /// Rotor and stator sections.
+    pub section: GerotorSection,
+    /// Openings and ports.
+    pub commutation: Commutation,
+    /// Every input file (meshes, manifest).
+    pub inputs: Vec<PathBuf>,
+}
+
+impl GerotorSet {
+    /// Read rotor, stator, the manifest and the commutation meshes it names.
+    pub fn load(rotor: &Path, stator: &Path, manifest: &Path) -> Result<Self, GeometryError> {
+        let rotor_mesh = read_mesh(rotor)?;
+        let stator_mesh = read_mesh(stator)?;
+        if !manifest.exists() {
+            return Err(GeometryError::Config {
+                path: manifest.into(),
+                field: "(file)".into(),
+                message: "no manifest there: give --manifest FILE, or put X.manifest.toml beside \
+                          X_rotor.stl (see docs/gerotor.md)"
+                    .into(),
+            });
+        }
+        let manifest = GerotorManifest::from_file(manifest)?;
+        let section =
+            GerotorSection::from_meshes(&rotor_mesh, rotor, &stator_mesh, stator, &manifest)?;
+        let read = |p: &PathBuf| -> Result<Mesh, GeometryError> { read_mesh(p) };
+        let (o, i, u) = (
+            read(&manifest.plate_openings)?,
+            read(&manifest.commutator_in)?,
+            read(&manifest.commutator_out)?,
+        );
+        let commutation = Commutation::from_meshes(
+            (&o, &manifest.plate_openings),
+            (&i, &manifest.commutator_in),
+            (&u, &manifest.commutator_out),
+            &manifest,
+        )?;
+        let inputs = vec![
+            rotor.to_path_buf(),
+            stator.to_path_buf(),
+            manifest.plate_openings.clone(),
+            manifest.commutator_in.clone(),
+            manifest.commutator_out.clone(),
+            manifest.path.clone(),
+        ];
+        Ok(GerotorSet {
+            manifest,
+            section,
+            commutation,
+            inputs,
+        })
+    }
+
+    /// Sweep a revolution and check that the rotor does not overlap the stator beyond the
+    /// manifest's tolerance.
+    pub fn table(&self, steps: usize) -> Result<(OrbitTable, OrbitSummary), GeometryError> {
+        let t = sweep(&self.section, &self.commutation, steps);
+        if -t.min_gap > self.manifest.contact_tolerance {
+            return Err(GeometryError::InvalidGeometry {
+                path: self.manifest.path.clone(),
+                message: format!(
+                    "the rotor overlaps the stator by {:.4} mm (tolerance {:.4} mm) as it turns: \
+                     the rotor axis, eccentricity, lobe angle or tooth count in the manifest does not \
+                     match the meshes, or the profiles are not conjugate",
+                    -t.min_gap * 1e3,
+                    self.manifest.contact_tolerance * 1e3
+                ),
+            });
+        }
+        let s = summarize(&t, &self.section);
+        Ok((t, s))
+    }
+}
+
+/// What [`run`] wrote.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The CSV table.
+    pub csv: PathBuf,
+    /// Its metadata.
+    pub meta: PathBuf,
+    /// The figures.
+    pub summary: OrbitSummary,
+    /// Rows written.
+    pub rows: usize,
+    /// Things the user should look at that do not stop the run.
+    pub warnings: Vec<String>,
+}
+
+/// The whole `flowareas gerotor` job: `name` overrides the manifest's name as file stem.
+pub fn run(
+    rotor: &Path,
+    stator: &Path,
+    manifest: &Path,
+    step_deg: f64,
+    out_dir: &Path,
+    name: Option<&str>,
+    tool_version: &str,
+) -> Result<RunReport, GeometryError> {
+    let steps = steps_per_revolution(step_deg).map_err(|message| GeometryError::Config {
+        path: manifest.into(),
+        field: "--step".into(),
+        message,
+    })?;
+    let set = GerotorSet::load(rotor, stator, manifest)?;
+    let stem = name.unwrap_or(&set.manifest.name).to_string();
+    if stem.is_empty()
+        || !stem
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(GeometryError::Config {
+            path: manifest.into(),
+            field: "--name".into(),
+            message: format!("'{stem}' must be letters, digits, '_' or '-'"),
+        });
+    }
+    let (table, summary) = set.table(steps)?;
+    let mut warnings = Vec::new();
+    if let Some(toml::Value::String(text)) = set.manifest.nominal.get("displacement")
+        && let Ok(v) = super::units::parse_quantity(
+            text,
+            super::units::Dimension::Volume,
+            manifest,
+            "nominal.displacement",
+        )
+    {
+        let computed = summary.displacement_cm3_per_rev * 1e-6;
+        if ((computed - v) / v).abs() > 0.01 {
+            warnings.push(format!(
+                "{}: the meshes displace {:.3} cm³/rev but the manifest's nominal \
+                 displacement is {text}: is this the manifest of these meshes?",
+                manifest.display(),
+                computed * 1e6
+            ));
+        }
+    }
+    // Inputs are named relative to the meta file's folder, so the table can be checked for
+    // staleness wherever the checkout lies.
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| crate::GeometryError::io(out_dir, "creating the folder", e))?;
+    let mut inputs = Vec::new();
+    for p in &set.inputs {
+        let rel = crate::output::path_relative_to(out_dir, p);
+        inputs.push(
+            serde_json::json!({"path": rel.display().to_string(), "sha256": sha256_file(p)?}),
+        );
+    }
+    let nominal: serde_json::Value =
+        serde_json::to_value(&set.manifest.nominal).unwrap_or_default();
+    let meta = serde_json::json!({
+        "table": format!("{stem}.csv"),
+        "inputs": inputs,
+        "manifest": set.manifest.text,
+        "step_deg": step_deg,
+        "range_deg": [0.0, 360.0 - step_deg],
+        "rows": steps,
+        "tool": "flowareas gerotor",
+        // What the simulator prints when the table is stale.
+        "command": format!(
+            "flowareas gerotor {} {} --manifest {} --step {step_deg} --out {}{}",
+            rotor.display(),
+            stator.display(),
+            manifest.display(),
+            out_dir.display(),
+            name.map(|n| format!(" --name {n}")).unwrap_or_default()
+        ),
+        "tool_version": tool_version,
+        "created": crate::output::utc_now_rfc3339(),
+        "teeth_internal": set.manifest.teeth_internal,
+        "teeth_external": set.manifest.teeth_external,
+        "displacement_cm3_per_rev": summary.displacement_cm3_per_rev,
+        "direction_convention": DIRECTION_CONVENTION,
+        "dvdtheta_method": "periodic central differences on the table grid",
+        "summary": summary,
+        "nominal": nominal,
+        "warnings": warnings,
+    });
+    let csv = out_dir.join(format!("{stem}.csv"));
+    let meta_path = out_dir.join(format!("{stem}.meta.json"));
+    write_csv(&csv, &table)?;
+    let text = serde_json::to_string_pretty(&meta).unwrap_or_default();
+    write_atomic(&meta_path, |w| w.write_all(text.as_bytes()))?;
+    Ok(RunReport {
+        csv,
+        meta: meta_path,
+        summary,
+        rows: steps,
+        warnings,
+    })
+}
+
+/// Default location of the manifest (re-exported for the command line).
+pub fn default_manifest(rotor: &Path) -> PathBuf {
+    GerotorManifest::default_path(rotor)
+}

@@ -1,0 +1,666 @@
+//! Triangle meshes: reading STL (binary and ASCII) and OBJ, writing binary STL and OBJ.
+//!
+//! Every reader returns the same indexed [`Mesh`]: vertices that are bit-identical in the file
+//! are merged, so shared edges are shared indices and topology (holes, non-manifold edges)
+//! can be checked. Coordinates are kept in the file's unit; the manifest says which unit that
+//! is and the caller scales.
+//!
+//! Binary STL is parsed here rather than through `stl_io::read_stl`, because that reader
+//! costs about 1 s per million triangles on this machine and the flow-area sweep of a
+//! million-triangle pair has a budget of 1 s in all. ASCII STL is parsed here too, so that a
+//! syntax error names its line. Writing binary STL uses `stl_io`; OBJ reading uses `tobj`.
+
+use crate::error::{GeometryError, Result};
+use crate::output::write_atomic;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::path::Path;
+
+/// An indexed triangle mesh, coordinates in the unit of the file it came from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub vertices: Vec<[f64; 3]>,
+    /// Triangles as indices into `vertices`, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The three corners of triangle `t`.
+    pub fn corners(&self, t: usize) -> [[f64; 3]; 3] {
+        let [a, b, c] = self.triangles[t];
+        [
+            self.vertices[a as usize],
+            self.vertices[b as usize],
+            self.vertices[c as usize],
+        ]
+    }
+
+    /// Axis-aligned bounding box `(min, max)`; `None` for an empty mesh.
+    pub fn bounding_box(&self) -> Option<([f64; 3], [f64; 3])> {
+        let mut it = self.vertices.iter();
+        let first = *it.next()?;
+        let (mut lo, mut hi) = (first, first);
+        for v in it {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        Some((lo, hi))
+    }
+
+    /// Enclosed volume by the divergence theorem (positive for outward-facing triangles).
+    pub fn signed_volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|&[a, b, c]| {
+                let (p, q, r) = (
+                    self.vertices[a as usize],
+                    self.vertices[b as usize],
+                    self.vertices[c as usize],
+                );
+                (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
+                    + p[2] * (q[0] * r[1] - q[1] * r[0]))
+                    / 6.0
+            })
+            .sum()
+    }
+
+    /// Apply `f` to every vertex (a rigid motion, a change of unit).
+    pub fn transform(&mut self, f: impl Fn([f64; 3]) -> [f64; 3]) {
+        for v in &mut self.vertices {
+            *v = f(*v);
+        }
+    }
+
+    /// Append another mesh (its indices shifted).
+    pub fn append(&mut self, other: &Mesh) {
+        let offset = self.vertices.len() as u32;
+        self.vertices.extend_from_slice(&other.vertices);
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
+        );
+    }
+}
+
+/// Read a mesh, choosing the reader by extension (`.stl`, `.obj`, any case).
+pub fn read_mesh(path: &Path) -> Result<Mesh> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("stl") => read_stl(path),
+        Some("obj") => read_obj(path),
+        _ => {
+            if !path.exists() {
+                return Err(GeometryError::io(
+                    path,
+                    "reading",
+                    std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+                ));
+            }
+            Err(GeometryError::NotAMesh {
+                path: path.into(),
+                reason: "the file name does not end in .stl or .obj".into(),
+            })
+        }
+    }
+}
+
+/// Read an STL file, binary or ASCII.
+pub fn read_stl(path: &Path) -> Result<Mesh> {
+    let bytes = std::fs::read(path).map_err(|e| GeometryError::io(path, "reading", e))?;
+    parse_stl(path, &bytes)
+}
+
+/// Parse STL bytes (binary or ASCII); `path` is only used in error messages.
+pub fn parse_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    if looks_ascii_stl(bytes) {
+        parse_ascii_stl(path, bytes)
+    } else {
+        parse_binary_stl(path, bytes)
+    }
+}
+
+/// ASCII STL starts with `solid` and has `facet` or `endsolid` early on; binary files often
+/// start with `solid` too (some exporters write it in the 80-byte header), so the size check
+/// decides when the file is exactly the size a binary file of its count would have.
+fn looks_ascii_stl(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(512)];
+    let starts_solid = {
+        let trimmed: Vec<u8> = head
+            .iter()
+            .copied()
+            .skip_while(|b| b.is_ascii_whitespace())
+            .take(5)
+            .collect();
+        trimmed.eq_ignore_ascii_case(b"solid")
+    };
+    if !starts_solid {
+        return false;
+    }
+    if bytes.len() >= 84 {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        if 84 + 50 * n == bytes.len() as u64 {
+            return false;
+        }
+    }
+    let text = String::from_utf8_lossy(head).to_ascii_lowercase();
+    text.contains("facet") || text.contains("endsolid")
+}
+
+fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    if bytes.len() < 84 {
+        return Err(GeometryError::NotAMesh {
+            path: path.into(),
+            reason: format!(
+                "{} bytes is shorter than the 84-byte header of a binary STL, and the file is \
+                 not ASCII STL either",
+                bytes.len()
+            ),
+        });
+    }
+    let announced = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+    let expected = 84 + 50 * announced;
+    if (bytes.len() as u64) < expected {
+        return Err(GeometryError::TruncatedStl {
+            path: path.into(),
+            announced,
+            expected_bytes: expected,
+            actual_bytes: bytes.len() as u64,
+        });
+    }
+    if announced == 0 {
+        return Err(GeometryError::EmptyMesh { path: path.into() });
+    }
+    let mut soup: Vec<[f32; 3]> = Vec::with_capacity(3 * announced as usize);
+    for (t, rec) in bytes[84..expected as usize].chunks_exact(50).enumerate() {
+        for k in 0..3 {
+            let mut v = [0f32; 3];
+            for (j, c) in v.iter_mut().enumerate() {
+                let o = 12 + 12 * k + 4 * j;
+                *c = f32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]);
+                if !c.is_finite() {
+                    return Err(GeometryError::NonFinite {
+                        path: path.into(),
+                        triangle: t,
+                        value: c.to_string(),
+                    });
+                }
+            }
+            soup.push(v);
+        }
+    }
+    Ok(index_soup(&soup))
+}
+
+fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    let text = std::str::from_utf8(bytes).map_err(|e| GeometryError::NotAMesh {
+        path: path.into(),
+        reason: format!("ASCII STL with bytes that are not text ({e})"),
+    })?;
+    let syntax = |line: usize, message: String| GeometryError::Syntax {
+        path: path.into(),
+        line,
+        message,
+    };
+    let mut soup: Vec<[f32; 3]> = Vec::new();
+    let mut in_loop = 0usize; // vertices seen in the current loop
+    let mut open_facet = false;
+    let mut open_loop = false;
+    let mut last_line = 0;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        last_line = line;
+        let mut words = raw.split_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        match keyword.to_ascii_lowercase().as_str() {
+            "solid" | "endsolid" => {}
+            "facet" => {
+                if open_facet {
+                    return Err(syntax(
+                        line,
+                        "'facet' before the previous 'endfacet'".into(),
+                    ));
+                }
+                open_facet = true;
+            }
+            "outer" => {
+                if !open_facet {
+                    return Err(syntax(line, "'outer loop' outside a facet".into()));
+                }
+                open_loop = true;
+                in_loop = 0;
+            }
+            "vertex" => {
+                if !open_loop {
+                    return Err(syntax(line, "'vertex' outside 'outer loop'".into()));
+                }
+                let mut v = [0f32; 3];
+                for c in v.iter_mut() {
+                    let word = words
+                        .next()
+                        .ok_or_else(|| syntax(line, "a vertex needs three coordinates".into()))?;
+                    let value: f32 = word
+                        .parse()
+                        .map_err(|_| syntax(line, format!("'{word}' is not a number")))?;
+                    if !value.is_finite() {
+                        return Err(syntax(
+                            line,
+                            format!("non-finite coordinate '{word}': repair or re-export the part"),
+                        ));
+                    }
+                    *c = value;
+                }
+                if words.next().is_some() {
+                    return Err(syntax(
+                        line,
+                        "a vertex has exactly three coordinates".into(),
+                    ));
+                }
+                in_loop += 1;
+                if in_loop > 3 {
+                    return Err(syntax(
+                        line,
+                        "more than three vertices in a facet: only triangles are STL".into(),
+                    ));
+                }
+                soup.push(v);
+            }
+            "endloop" => {
+                if in_loop != 3 {
+                    return Err(syntax(
+                        line,
+                        format!("a facet has {in_loop} vertices, STL needs exactly 3"),
+                    ));
+                }
+                open_loop = false;
+            }
+            "endfacet" => {
+                if open_loop || !open_facet {
+                    return Err(syntax(line, "'endfacet' without a closed loop".into()));
+                }
+                open_facet = false;
+            }
+            other => {
+                return Err(syntax(
+                    line,
+                    format!(
+                        "unexpected '{}': ASCII STL has only solid, facet, outer loop, vertex, \
+                         endloop, endfacet, endsolid",
+                        other.chars().take(40).collect::<String>()
+                    ),
+                ));
+            }
+        }
+    }
+    if open_facet || open_loop {
+        return Err(syntax(last_line, "the file ends inside a facet".into()));
+    }
+    if soup.is_empty() {
+        return Err(GeometryError::EmptyMesh { path: path.into() });
+    }
+    Ok(index_soup(&soup))
+}
+
+/// A multiplicative hasher for bit patterns of coordinates; vertex merging of a million
+/// triangles spends most of its time hashing, and SipHash is several times slower here.
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(i as u64);
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+/// Merge bit-identical vertices of a triangle soup (three entries a triangle).
+fn index_soup(soup: &[[f32; 3]]) -> Mesh {
+    let mut map: HashMap<[u32; 3], u32, BuildHasherDefault<FxHasher>> =
+        HashMap::with_capacity_and_hasher(soup.len() / 2, Default::default());
+    let mut vertices = Vec::with_capacity(soup.len() / 2);
+    let mut triangles = Vec::with_capacity(soup.len() / 3);
+    let mut tri = [0u32; 3];
+    for (i, v) in soup.iter().enumerate() {
+        // -0.0 and 0.0 are the same point.
+        let key = [
+            (v[0] + 0.0).to_bits(),
+            (v[1] + 0.0).to_bits(),
+            (v[2] + 0.0).to_bits(),
+        ];
+        let idx = *map.entry(key).or_insert_with(|| {
+            vertices.push([v[0] as f64, v[1] as f64, v[2] as f64]);
+            (vertices.len() - 1) as u32
+        });
+        tri[i % 3] = idx;
+        if i % 3 == 2 {
+            triangles.push(tri);
+        }
+    }
+    Mesh {
+        vertices,
+        triangles,
+    }
+}
+
+/// Read an OBJ file (all objects and groups merged into one mesh, polygons triangulated).
+pub fn read_obj(path: &Path) -> Result<Mesh> {
+    let text = std::fs::read(path).map_err(|e| GeometryError::io(path, "reading", e))?;
+    parse_obj(path, &text)
+}
+
+/// Parse OBJ bytes; `path` is only used in error messages.
+pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    // tobj reports a bad line without its number: find it first, with the same grammar.
+    let text = std::str::from_utf8(bytes).map_err(|e| GeometryError::NotAMesh {
+        path: path.into(),
+        reason: format!("OBJ with bytes that are not text ({e})"),
+    })?;
+    for (i, raw) in text.lines().enumerate() {
+        let mut words = raw.split_whitespace();
+        if let Some("v") = words.next() {
+            let coords: Vec<&str> = words.collect();
+            if coords.len() < 3 {
+                return Err(GeometryError::Syntax {
+                    path: path.into(),
+                    line: i + 1,
+                    message: "a vertex line needs three coordinates".into(),
+                });
+            }
+            for w in &coords[..3] {
+                match w.parse::<f64>() {
+                    Ok(x) if x.is_finite() => {}
+                    Ok(_) => {
+                        return Err(GeometryError::Syntax {
+                            path: path.into(),
+                            line: i + 1,
+                            message: format!(
+                                "non-finite coordinate '{w}': repair or re-export the part"
+                            ),
+                        });
+                    }
+                    Err(_) => {
+                        return Err(GeometryError::Syntax {
+                            path: path.into(),
+                            line: i + 1,
+                            message: format!("'{w}' is not a number"),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut reader = std::io::BufReader::new(bytes);
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| GeometryError::NotAMesh {
+        path: path.into(),
+        reason: format!("the OBJ reader failed: {e}"),
+    })?;
+    let mut soup: Vec<[f32; 3]> = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        for &i in &m.indices {
+            let i = i as usize;
+            let p = m
+                .positions
+                .get(3 * i..3 * i + 3)
+                .ok_or_else(|| GeometryError::NotAMesh {
+                    path: path.into(),
+                    reason: format!("a face refers to vertex {} which does not exist", i + 1),
+                })?;
+            soup.push([p[0], p[1], p[2]]);
+        }
+    }
+    if soup.is_empty() {
+        return Err(GeometryError::EmptyMesh { path: path.into() });
+    }
+    // tobj parses coordinates as f32, the precision of STL, so the same part gives the same
+    // table from either format.
+    Ok(index_soup(&soup))
+}
+
+/// Write a binary STL file atomically.
+pub fn write_stl(path: &Path, mesh: &Mesh) -> Result<()> {
+    let tris: Vec<stl_io::Triangle> = mesh
+        .triangles
+        .iter()
+        .map(|&[a, b, c]| {
+            let p = |i: u32| {
+                let v = mesh.vertices[i as usize];
+                stl_io::Vertex::new([v[0] as f32, v[1] as f32, v[2] as f32])
+            };
+            let (pa, pb, pc) = (p(a), p(b), p(c));
+            let n = normal(
+                mesh.vertices[a as usize],
+                mesh.vertices[b as usize],
+                mesh.vertices[c as usize],
+            );
+            stl_io::Triangle {
+                normal: stl_io::Normal::new([n[0] as f32, n[1] as f32, n[2] as f32]),
+                vertices: [pa, pb, pc],
+            }
+        })
+        .collect();
+    write_atomic(path, |mut w| stl_io::write_stl(&mut w, tris.iter()))
+}
+
+/// Write an ASCII STL file atomically (for tests and for users whose tools want text).
+pub fn write_ascii_stl(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, "solid hydrosteer")?;
+        for &[a, b, c] in &mesh.triangles {
+            let (pa, pb, pc) = (
+                mesh.vertices[a as usize],
+                mesh.vertices[b as usize],
+                mesh.vertices[c as usize],
+            );
+            let n = normal(pa, pb, pc);
+            writeln!(w, "  facet normal {} {} {}", n[0], n[1], n[2])?;
+            writeln!(w, "    outer loop")?;
+            for p in [pa, pb, pc] {
+                // f32 precision, printed so that it reads back bit-identical.
+                writeln!(
+                    w,
+                    "      vertex {:?} {:?} {:?}",
+                    p[0] as f32, p[1] as f32, p[2] as f32
+                )?;
+            }
+            writeln!(w, "    endloop")?;
+            writeln!(w, "  endfacet")?;
+        }
+        writeln!(w, "endsolid hydrosteer")
+    })
+}
+
+/// Write an OBJ file atomically, coordinates at f32 precision like STL.
+pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, "# written by hydrosteer")?;
+        for v in &mesh.vertices {
+            writeln!(w, "v {:?} {:?} {:?}", v[0] as f32, v[1] as f32, v[2] as f32)?;
+        }
+        for t in &mesh.triangles {
+            writeln!(w, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+        }
+        Ok(())
+    })
+}
+
+fn normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if len > 0.0 {
+        [n[0] / len, n[1] / len, n[2] / len]
+    } else {
+        [0.0, 0.0, 0.0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube, outward triangles: 8 vertices, 12 triangles, volume 1.
+    pub(crate) fn cube() -> Mesh {
+        let vertices = (0..8)
+            .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
+            .collect();
+        let triangles = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        Mesh {
+            vertices,
+            triangles,
+        }
+    }
+
+    #[test]
+    fn cube_volume_is_one() {
+        assert!((cube().signed_volume() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn binary_ascii_and_obj_round_trip_to_the_same_mesh() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = cube();
+        let (b, a, o) = (
+            dir.path().join("c.stl"),
+            dir.path().join("c_ascii.stl"),
+            dir.path().join("c.obj"),
+        );
+        write_stl(&b, &m).unwrap();
+        write_ascii_stl(&a, &m).unwrap();
+        write_obj(&o, &m).unwrap();
+        let mb = read_mesh(&b).unwrap();
+        let ma = read_mesh(&a).unwrap();
+        let mo = read_mesh(&o).unwrap();
+        assert_eq!(mb.vertices.len(), 8);
+        assert_eq!(mb.triangles.len(), 12);
+        assert_eq!(mb, ma);
+        assert_eq!(mb, mo);
+        assert!((mb.signed_volume() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn truncated_binary_stl_is_reported_with_sizes() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.stl");
+        write_stl(&p, &cube()).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let err = parse_stl(&p, &bytes[..bytes.len() - 30]).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            matches!(err, GeometryError::TruncatedStl { announced: 12, .. }),
+            "{msg}"
+        );
+        assert!(msg.contains("684 bytes"), "{msg}");
+    }
+
+    #[test]
+    fn ascii_garbage_names_its_line() {
+        let text =
+            "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 zero\n";
+        let err = parse_stl(Path::new("bad.stl"), text.as_bytes()).unwrap_err();
+        match err {
+            GeometryError::Syntax { line, message, .. } => {
+                assert_eq!(line, 5);
+                assert!(message.contains("'zero' is not a number"));
+            }
+            other => panic!("wrong error {other}"),
+        }
+    }
+
+    #[test]
+    fn nan_coordinates_are_rejected_in_every_format() {
+        let nan_ascii = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex NaN 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid\n";
+        assert!(matches!(
+            parse_stl(Path::new("a.stl"), nan_ascii.as_bytes()),
+            Err(GeometryError::Syntax { line: 5, .. })
+        ));
+        let obj = "v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n";
+        assert!(matches!(
+            parse_obj(Path::new("a.obj"), obj.as_bytes()),
+            Err(GeometryError::Syntax { line: 2, .. })
+        ));
+        let mut bin = vec![0u8; 84 + 50];
+        bin[80] = 1;
+        bin[84 + 12..84 + 16].copy_from_slice(&f32::INFINITY.to_le_bytes());
+        assert!(matches!(
+            parse_stl(Path::new("b.stl"), &bin),
+            Err(GeometryError::NonFinite { triangle: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn empty_and_non_mesh_files_are_rejected() {
+        let mut bin = vec![0u8; 84];
+        bin[0] = b'x';
+        assert!(matches!(
+            parse_stl(Path::new("e.stl"), &bin),
+            Err(GeometryError::EmptyMesh { .. })
+        ));
+        assert!(matches!(
+            parse_stl(Path::new("e.stl"), b"hello"),
+            Err(GeometryError::NotAMesh { .. })
+        ));
+        assert!(matches!(
+            parse_stl(Path::new("e.stl"), b"solid x\nendsolid x\n"),
+            Err(GeometryError::EmptyMesh { .. })
+        ));
+        assert!(matches!(
+            read_mesh(Path::new("/nonexistent/part.stl")),
+            Err(GeometryError::Io { .. })
+        ));
+        assert!(matches!(
+            read_mesh(Path::new("Cargo.toml")),
+            Err(GeometryError::NotAMesh { .. })
+        ));
+    }
+}

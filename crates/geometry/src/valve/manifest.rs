@@ -1,0 +1,321 @@
+//! The valve manifest: what `flowareas mesh` needs to know besides the two meshes.
+//!
+//! ```toml
+//! unit = "mm"                      # unit of the mesh coordinates: mm, m, cm, um, in
+//! interface_radius = "17.5 mm"     # sleeve bore (the spool-sleeve interface)
+//! slice_depth = "0.05 mm"          # optional: how far inside each wall the parts are sliced
+//! [axis]                           # the valve axis, in mesh coordinates (mesh unit)
+//! origin = [0.0, 0.0, 0.0]
+//! direction = [0.0, 0.0, 1.0]
+//! reference = [1.0, 0.0, 0.0]      # optional: direction of θ = 0 (any, if omitted)
+//! [[port]]                         # one housing groove (band); repeat a name for a port with several
+//! name = "P"
+//! z_min = "28 mm"                  # axial band measured along the axis from origin
+//! z_max = "34 mm"
+//! ```
+//! The spool bore is the tank, called `T`. A connection between ports a and b is named
+//! "a-b" with a declared before b and T last (so P-LG, LG-L, L-T, LS-T).
+
+use super::params::PortBand;
+use super::units::{LengthUnit, length_unit, parse_length};
+use crate::error::{GeometryError, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawManifest {
+    unit: String,
+    interface_radius: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    slice_depth: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    description: Option<String>,
+    axis: RawAxis,
+    port: Vec<RawPort>,
+}
+
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    origin: [f64; 3],
+    direction: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reference: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawPort {
+    name: String,
+    z_min: String,
+    z_max: String,
+}
+
+/// The checked manifest (lengths in metres, axis in mesh units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Manifest {
+    /// Unit of the mesh coordinates.
+    pub unit: LengthUnit,
+    /// Interface radius, metres.
+    pub interface_radius: f64,
+    /// Slicing depth inside each wall, metres (default 0.05 mm).
+    pub slice_depth: f64,
+    /// Point on the axis, mesh units.
+    pub origin: [f64; 3],
+    /// Axis direction (unit vector).
+    pub direction: [f64; 3],
+    /// Direction of θ = 0, perpendicular to the axis (unit vector).
+    pub reference: [f64; 3],
+    /// Housing grooves (axial bands), in naming order; a port may have several bands.
+    pub ports: Vec<PortBand>,
+    /// Free text.
+    pub description: String,
+}
+
+/// Name of the tank (the spool bore).
+pub const TANK: &str = "T";
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn normalized(a: [f64; 3]) -> Option<[f64; 3]> {
+    let n = dot(a, a).sqrt();
+    (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
+}
+
+impl Manifest {
+    /// Read and check a manifest.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| GeometryError::io(path, "reading", e))?;
+        Self::parse(path, &text)
+    }
+
+    /// Parse and check manifest text; `path` is for messages.
+    pub fn parse(path: &Path, text: &str) -> Result<Self> {
+        let cfg = |field: &str, message: String| GeometryError::Config {
+            path: PathBuf::from(path),
+            field: field.into(),
+            message,
+        };
+        let raw: RawManifest = toml::from_str(text)
+            .map_err(|e| cfg("(file)", super::params::toml_message(text, &e)))?;
+        let unit = length_unit(&raw.unit).ok_or_else(|| {
+            cfg(
+                "unit",
+                format!(
+                    "'{}' is not a length unit: use mm, m, cm, um or in",
+                    raw.unit
+                ),
+            )
+        })?;
+        let len = |field: &str, v: &str| parse_length(v).map_err(|m| cfg(field, m));
+        let interface_radius = len("interface_radius", &raw.interface_radius)?;
+        if interface_radius <= 0.0 {
+            return Err(cfg("interface_radius", "must be positive".into()));
+        }
+        let slice_depth = match &raw.slice_depth {
+            Some(s) => len("slice_depth", s)?,
+            None => 0.05e-3,
+        };
+        if !(slice_depth > 0.0 && slice_depth < 0.2 * interface_radius) {
+            return Err(cfg(
+                "slice_depth",
+                "must be positive and small against the radius".into(),
+            ));
+        }
+        let direction = normalized(raw.axis.direction)
+            .ok_or_else(|| cfg("axis.direction", "must be a non-zero finite vector".into()))?;
+        if raw.axis.origin.iter().any(|c| !c.is_finite()) {
+            return Err(cfg("axis.origin", "must be finite".into()));
+        }
+        let reference = match raw.axis.reference {
+            Some(r) => {
+                let along = dot(r, direction);
+                let perp = [
+                    r[0] - along * direction[0],
+                    r[1] - along * direction[1],
+                    r[2] - along * direction[2],
+                ];
+                normalized(perp).ok_or_else(|| {
+                    cfg("axis.reference", "must not be parallel to the axis".into())
+                })?
+            }
+            None => {
+                // The basis vector least aligned with the axis, made perpendicular.
+                let k = (0..3)
+                    .min_by(|&a, &b| direction[a].abs().total_cmp(&direction[b].abs()))
+                    .unwrap();
+                let mut e = [0.0; 3];
+                e[k] = 1.0;
+                normalized(cross(cross(direction, e), direction)).unwrap()
+            }
+        };
+        let mut ports = Vec::new();
+        for (i, p) in raw.port.iter().enumerate() {
+            let b = PortBand {
+                name: p.name.clone(),
+                z_min: len(&format!("port[{i}].z_min"), &p.z_min)?,
+                z_max: len(&format!("port[{i}].z_max"), &p.z_max)?,
+            };
+            if b.name.is_empty() || b.name.contains('-') || b.name == TANK {
+                return Err(cfg(
+                    &format!("port[{i}].name"),
+                    format!(
+                        "'{}': a port name must be non-empty, without '-', and not T (T is the spool bore)",
+                        b.name
+                    ),
+                ));
+            }
+            if b.z_max <= b.z_min {
+                return Err(cfg(&format!("port[{i}]"), "z_max must exceed z_min".into()));
+            }
+            if let Some(q) = ports
+                .iter()
+                .find(|q: &&PortBand| q.z_min < b.z_max && b.z_min < q.z_max)
+            {
+                return Err(cfg(
+                    &format!("port[{i}]"),
+                    format!("the band of '{}' overlaps the band of '{}'", b.name, q.name),
+                ));
+            }
+            ports.push(b);
+        }
+        if ports.is_empty() {
+            return Err(cfg("port", "declare at least one [[port]]".into()));
+        }
+        Ok(Manifest {
+            unit,
+            interface_radius,
+            slice_depth,
+            origin: raw.axis.origin,
+            direction,
+            reference,
+            ports,
+            description: raw.description.unwrap_or_default(),
+        })
+    }
+
+    /// Distinct port names in order of first declaration.
+    pub fn port_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        for b in &self.ports {
+            if !names.contains(&b.name) {
+                names.push(b.name.clone());
+            }
+        }
+        names
+    }
+
+    /// The manifest as TOML text (lengths in mm, axis in mesh units).
+    pub fn to_toml(&self) -> String {
+        let mm = |m: f64| format!("{} mm", fmt_num(m * 1e3));
+        let raw = RawManifest {
+            unit: self.unit.name.into(),
+            interface_radius: mm(self.interface_radius),
+            slice_depth: Some(mm(self.slice_depth)),
+            description: (!self.description.is_empty()).then(|| self.description.clone()),
+            axis: RawAxis {
+                origin: self.origin,
+                direction: self.direction,
+                reference: Some(self.reference),
+            },
+            port: self
+                .ports
+                .iter()
+                .map(|p| RawPort {
+                    name: p.name.clone(),
+                    z_min: mm(p.z_min),
+                    z_max: mm(p.z_max),
+                })
+                .collect(),
+        };
+        let body = toml::to_string(&raw).expect("manifest serialises");
+        format!(
+            "# Valve manifest for `flowareas mesh`: unit of the mesh coordinates, the valve axis\n\
+             # (mesh units), the interface radius and the housing groove (axial band) of each\n\
+             # port, measured along the axis from `origin`. The spool bore is the tank T.\n{body}"
+        )
+    }
+
+    /// Map a point in mesh coordinates to the valve frame, metres: (x, y) across the axis
+    /// (x along `reference`), z along it.
+    pub fn to_valve_frame(&self) -> impl Fn([f64; 3]) -> [f64; 3] + Sync + '_ {
+        let e2 = cross(self.direction, self.reference);
+        let s = self.unit.metres;
+        move |p: [f64; 3]| {
+            let d = [
+                p[0] - self.origin[0],
+                p[1] - self.origin[1],
+                p[2] - self.origin[2],
+            ];
+            [
+                dot(d, self.reference) * s,
+                dot(d, e2) * s,
+                dot(d, self.direction) * s,
+            ]
+        }
+    }
+}
+
+/// A number printed short but exactly enough for a manifest (12 significant digits).
+fn fmt_num(x: f64) -> String {
+    let s = format!("{:.9}", x);
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" { "0".into() } else { s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = r#"
+unit = "mm"
+interface_radius = "17.5 mm"
+[axis]
+origin = [1.0, 2.0, 3.0]
+direction = [0.0, 0.0, 2.0]
+[[port]]
+name = "P"
+z_min = "10 mm"
+z_max = "14 mm"
+[[port]]
+name = "LG"
+z_min = "15 mm"
+z_max = "19 mm"
+"#;
+
+    #[test]
+    fn manifest_round_trips_and_maps_to_the_valve_frame() {
+        let m = Manifest::parse(Path::new("m.toml"), TEXT).unwrap();
+        assert_eq!(m.ports.len(), 2);
+        assert_eq!(m.slice_depth, 0.05e-3);
+        let back = Manifest::parse(Path::new("m.toml"), &m.to_toml()).unwrap();
+        assert_eq!(back.ports, m.ports);
+        assert_eq!(back.interface_radius, m.interface_radius);
+        let f = m.to_valve_frame();
+        let p = f([1.0, 2.0, 13.0]);
+        assert!((p[2] - 0.010).abs() < 1e-15 && p[0].abs() < 1e-15 && p[1].abs() < 1e-15);
+    }
+
+    #[test]
+    fn overlapping_bands_and_bad_units_are_refused() {
+        let bad = TEXT.replace("\"15 mm\"", "\"13 mm\"");
+        let e = Manifest::parse(Path::new("m.toml"), &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("overlaps"), "{e}");
+        let bad = TEXT.replace("unit = \"mm\"", "unit = \"furlong\"");
+        assert!(Manifest::parse(Path::new("m.toml"), &bad).is_err());
+    }
+}

@@ -1,0 +1,344 @@
+//! Line charts written as SVG or PNG, for hydrosteer's tables and reports.
+//!
+//! This is the only module of the project that names `plotters`. A [`Chart`] is plain data
+//! (title, axis labels, named series of points); [`write_chart`] and [`write_panels`] render
+//! it to a file whose extension (`.svg` or `.png`) picks the format. Text is drawn with the
+//! DejaVu Sans font shipped in `assets/`, so rendering needs no system font library.
+//! Files are written atomically: a temporary file in the target folder, renamed when complete.
+#![warn(missing_docs)]
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// Why a chart could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The file name ends neither in `.svg` nor in `.png`.
+    #[error("{0}: a chart is written as .svg or .png; choose one of those extensions")]
+    UnknownFormat(String),
+    /// The chart has nothing to draw.
+    #[error("{0}: the chart '{1}' has no finite points to draw")]
+    Empty(String, String),
+    /// Rendering or writing failed.
+    #[error("{0}: {1}")]
+    Write(String, String),
+}
+
+/// One named line of a chart.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Name in the legend.
+    pub label: String,
+    /// Points `(x, y)`; non-finite points are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (measured data, a baseline, a reference).
+    pub dashed: bool,
+}
+
+/// A line chart: a title, two axis labels (with units) and any number of series.
+#[derive(Debug, Clone)]
+pub struct Chart {
+    /// Title above the plot.
+    pub title: String,
+    /// Label of the horizontal axis, with its unit.
+    pub x_label: String,
+    /// Label of the vertical axis, with its unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+impl Chart {
+    /// An empty chart.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Chart {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+        }
+    }
+
+    /// Add a solid line.
+    pub fn line(mut self, label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        self.series.push(Series {
+            label: label.into(),
+            points,
+            dashed: false,
+        });
+        self
+    }
+
+    /// Add a dashed line.
+    pub fn dashed_line(mut self, label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        self.series.push(Series {
+            label: label.into(),
+            points,
+            dashed: true,
+        });
+        self
+    }
+
+    /// Bounds of all finite points, padded by 5 % so lines do not sit on the frame.
+    fn bounds(&self) -> Option<((f64, f64), (f64, f64))> {
+        let pts = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        let mut b: Option<(f64, f64, f64, f64)> = None;
+        for &(x, y) in pts {
+            b = Some(match b {
+                None => (x, x, y, y),
+                Some((x0, x1, y0, y1)) => (x0.min(x), x1.max(x), y0.min(y), y1.max(y)),
+            });
+        }
+        let (x0, x1, y0, y1) = b?;
+        let pad = |lo: f64, hi: f64| {
+            let span = hi - lo;
+            let p = if span > 0.0 {
+                0.05 * span
+            } else {
+                lo.abs().max(1.0) * 0.05
+            };
+            (lo - p, hi + p)
+        };
+        Some((pad(x0, x1), pad(y0, y1)))
+    }
+}
+
+/// A palette that stays readable with many series and in grey print.
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+const FONT: &str = "sans-serif";
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // The font ships with the crate; failure would be a corrupt checkout, and a chart
+        // without text is still drawn.
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
+    });
+}
+
+fn draw<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &Chart,
+    name: &str,
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: &dyn std::fmt::Display| PlotError::Write(name.to_string(), e.to_string());
+    let ((x0, x1), (y0, y1)) = chart
+        .bounds()
+        .ok_or_else(|| PlotError::Empty(name.to_string(), chart.title.clone()))?;
+    let mut ctx = ChartBuilder::on(area)
+        .caption(&chart.title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(&e))?;
+    ctx.configure_mesh()
+        .x_desc(chart.x_label.as_str())
+        .y_desc(chart.y_label.as_str())
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (i, s) in chart.series.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let style = ShapeStyle::from(&colour).stroke_width(2);
+        // Non-finite points split a line into separate runs rather than being joined over.
+        let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                runs.last_mut().expect("runs is never empty").push((x, y));
+            } else if !runs.last().expect("runs is never empty").is_empty() {
+                runs.push(Vec::new());
+            }
+        }
+        let mut first = true;
+        for run in runs.into_iter().filter(|r| !r.is_empty()) {
+            let anno = if s.dashed {
+                ctx.draw_series(DashedLineSeries::new(run, 8, 5, style))
+                    .map_err(|e| err(&e))?
+            } else {
+                ctx.draw_series(LineSeries::new(run, style))
+                    .map_err(|e| err(&e))?
+            };
+            if first && !s.label.is_empty() {
+                anno.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 18, y)],
+                        ShapeStyle::from(&colour).stroke_width(2),
+                    )
+                });
+            }
+            first = false;
+        }
+    }
+    if chart.series.iter().any(|s| !s.label.is_empty()) {
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    Ok(())
+}
+
+/// Write one chart to `path` (`.svg` or `.png`), 900 × 560 pixels.
+pub fn write_chart(path: &Path, chart: &Chart) -> Result<(), PlotError> {
+    write_panels(path, std::slice::from_ref(chart), 1)
+}
+
+/// Write several charts as a grid with `columns` columns (each panel 900 × 560 pixels).
+pub fn write_panels(path: &Path, charts: &[Chart], columns: usize) -> Result<(), PlotError> {
+    register_font();
+    let name = path.display().to_string();
+    let columns = columns.max(1).min(charts.len().max(1));
+    let rows = charts.len().div_ceil(columns).max(1);
+    let size = (900 * columns as u32, 560 * rows as u32);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let werr = |e: &dyn std::fmt::Display| PlotError::Write(name.clone(), e.to_string());
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| werr(&e))?;
+    match ext.as_deref() {
+        Some("svg") => {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| werr(&e))?;
+                for (panel, chart) in root.split_evenly((rows, columns)).iter().zip(charts) {
+                    draw(panel, chart, &name)?;
+                }
+                root.present().map_err(|e| werr(&e))?;
+            }
+            let tmp = tempfile::Builder::new()
+                .prefix(".hydrosteer-")
+                .suffix(".svg")
+                .tempfile_in(dir)
+                .map_err(|e| werr(&e))?;
+            std::fs::write(tmp.path(), svg).map_err(|e| werr(&e))?;
+            set_readable(tmp.as_file());
+            tmp.persist(path).map_err(|e| werr(&e.error))?;
+        }
+        Some("png") => {
+            // The PNG encoder writes to a path; render to a temporary name, then rename.
+            let tmp = tempfile::Builder::new()
+                .prefix(".hydrosteer-")
+                .suffix(".png")
+                .tempfile_in(dir)
+                .map_err(|e| werr(&e))?;
+            {
+                let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| werr(&e))?;
+                for (panel, chart) in root.split_evenly((rows, columns)).iter().zip(charts) {
+                    draw(panel, chart, &name)?;
+                }
+                root.present().map_err(|e| werr(&e))?;
+            }
+            set_readable(tmp.as_file());
+            tmp.persist(path).map_err(|e| werr(&e.error))?;
+        }
+        _ => return Err(PlotError::UnknownFormat(name)),
+    }
+    Ok(())
+}
+
+/// Temporary files are created private (0600); a picture is an ordinary file.
+fn set_readable(file: &std::fs::File) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = file.set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    #[cfg(not(unix))]
+    let _ = file;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine() -> Chart {
+        let pts: Vec<(f64, f64)> = (0..100)
+            .map(|i| (i as f64, (i as f64 / 10.0).sin()))
+            .collect();
+        Chart::new("sine", "t (s)", "y (mm²)")
+            .line("a", pts.clone())
+            .dashed_line("b", pts.iter().map(|&(x, y)| (x, 0.5 * y)).collect())
+    }
+
+    #[test]
+    fn svg_has_title_labels_and_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.svg");
+        write_chart(&p, &sine()).unwrap();
+        let s = std::fs::read_to_string(&p).unwrap();
+        assert!(s.starts_with("<svg"));
+        assert!(s.contains("sine") && s.contains("t (s)") && s.contains("mm²"));
+        assert!(s.matches("<polyline").count() >= 1);
+    }
+
+    #[test]
+    fn png_is_written_with_its_signature() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.png");
+        write_panels(&p, &[sine(), sine()], 2).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+    }
+
+    #[test]
+    fn empty_chart_and_unknown_format_are_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let empty = Chart::new("nothing", "x", "y").line("nan", vec![(f64::NAN, 1.0)]);
+        assert!(matches!(
+            write_chart(&dir.path().join("e.svg"), &empty),
+            Err(PlotError::Empty(..))
+        ));
+        assert!(matches!(
+            write_chart(&dir.path().join("e.pdf"), &sine()),
+            Err(PlotError::UnknownFormat(_))
+        ));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

@@ -1,0 +1,366 @@
+//! Quantities with units in config files: `"25 cm³"`, `"150 bar"`, `"0.2 N·m"`, `"10 rpm"`.
+//!
+//! Config values that carry a unit are strings `"<number> <unit>"`; they are parsed at the edge
+//! into SI `f64` and checked against the [`Kind`] the key expects, so a wrong or missing unit is
+//! an error naming the file and the key.
+
+use serde::Deserialize;
+use std::f64::consts::PI;
+use std::path::Path;
+
+use crate::error::SimError;
+
+/// A raw value from a config file: a string with a unit, or a bare number (dimensionless only).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Quantity {
+    /// `"150 bar"`.
+    Text(String),
+    /// A bare number, accepted only where the quantity is dimensionless.
+    Number(f64),
+}
+
+/// The physical kind a key expects; each kind lists the units it accepts and their SI factors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Pa.
+    Pressure,
+    /// m³.
+    Volume,
+    /// m².
+    Area,
+    /// m.
+    Length,
+    /// rad.
+    Angle,
+    /// rad/s.
+    AngularSpeed,
+    /// m³/s.
+    Flow,
+    /// N·m.
+    Torque,
+    /// N·m/rad.
+    RotationalStiffness,
+    /// N·m·s/rad.
+    RotationalDamping,
+    /// N·m/(rad·s), the integral gain of a PID on angle.
+    IntegralGain,
+    /// kg·m².
+    Inertia,
+    /// m²/s.
+    KinematicViscosity,
+    /// kg/m³.
+    Density,
+    /// s.
+    Time,
+    /// m³/(s·Pa), flow gain of a relief or check valve.
+    FlowGain,
+    /// Dimensionless (bare number or `%`).
+    Ratio,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Pressure => "pressure",
+            Kind::Volume => "volume",
+            Kind::Area => "area",
+            Kind::Length => "length",
+            Kind::Angle => "angle",
+            Kind::AngularSpeed => "angular speed",
+            Kind::Flow => "flow",
+            Kind::Torque => "torque",
+            Kind::RotationalStiffness => "rotational stiffness",
+            Kind::RotationalDamping => "rotational damping",
+            Kind::IntegralGain => "integral gain",
+            Kind::Inertia => "inertia",
+            Kind::KinematicViscosity => "kinematic viscosity",
+            Kind::Density => "density",
+            Kind::Time => "time",
+            Kind::FlowGain => "flow gain",
+            Kind::Ratio => "ratio",
+        }
+    }
+
+    /// Accepted units (normalised spelling, see [`normalise_unit`]) with their SI factor.
+    fn units(self) -> &'static [(&'static str, f64)] {
+        const DEG: f64 = PI / 180.0;
+        match self {
+            Kind::Pressure => &[
+                ("Pa", 1.0),
+                ("kPa", 1e3),
+                ("MPa", 1e6),
+                ("GPa", 1e9),
+                ("bar", 1e5),
+            ],
+            Kind::Volume => &[
+                ("m3", 1.0),
+                ("L", 1e-3),
+                ("l", 1e-3),
+                ("cm3", 1e-6),
+                ("mm3", 1e-9),
+            ],
+            Kind::Area => &[("m2", 1.0), ("cm2", 1e-4), ("mm2", 1e-6)],
+            Kind::Length => &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("um", 1e-6)],
+            Kind::Angle => &[("rad", 1.0), ("deg", DEG)],
+            Kind::AngularSpeed => &[("rad/s", 1.0), ("deg/s", DEG), ("rpm", 2.0 * PI / 60.0)],
+            Kind::Flow => &[
+                ("m3/s", 1.0),
+                ("L/min", 1e-3 / 60.0),
+                ("l/min", 1e-3 / 60.0),
+                ("cm3/s", 1e-6),
+            ],
+            Kind::Torque => &[("N.m", 1.0), ("Nm", 1.0)],
+            Kind::RotationalStiffness => &[("N.m/rad", 1.0), ("N.m/deg", 1.0 / DEG)],
+            Kind::RotationalDamping => &[("N.m.s/rad", 1.0), ("N.m.s/deg", 1.0 / DEG)],
+            Kind::IntegralGain => &[("N.m/(rad.s)", 1.0), ("N.m/(deg.s)", 1.0 / DEG)],
+            Kind::Inertia => &[("kg.m2", 1.0), ("kg.cm2", 1e-4)],
+            Kind::KinematicViscosity => &[("m2/s", 1.0), ("mm2/s", 1e-6), ("cSt", 1e-6)],
+            Kind::Density => &[("kg/m3", 1.0)],
+            Kind::Time => &[("s", 1.0), ("ms", 1e-3)],
+            Kind::FlowGain => &[
+                ("m3/(s.Pa)", 1.0),
+                ("L/min/bar", 1e-3 / 60.0 / 1e5),
+                ("(L/min)/bar", 1e-3 / 60.0 / 1e5),
+                ("cm3/s/bar", 1e-6 / 1e5),
+            ],
+            Kind::Ratio => &[("", 1.0), ("%", 0.01)],
+        }
+    }
+
+    fn examples(self) -> String {
+        self.units()
+            .iter()
+            .filter(|(u, _)| !u.is_empty())
+            .map(|(u, _)| *u)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Unit spelling normalised so that `N·m`, `N*m`, `N m` and `N.m`, `cm³` and `cm3`, `°` and `deg`
+/// compare equal.
+pub fn normalise_unit(unit: &str) -> String {
+    let mut out = String::new();
+    for c in unit.trim().chars() {
+        match c {
+            '·' | '*' | '⋅' => out.push('.'),
+            ' ' => out.push('.'),
+            '³' => out.push('3'),
+            '²' => out.push('2'),
+            '°' => out.push_str("deg"),
+            'µ' | 'μ' => out.push('u'),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// Split `"150 bar"` into its number and unit; the unit may be empty.
+fn split_number(text: &str) -> Option<(f64, &str)> {
+    let text = text.trim();
+    let end = text
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit()
+                || c == '.'
+                || c == '-'
+                || c == '+'
+                || ((c == 'e' || c == 'E')
+                    && text[i + 1..]
+                        .chars()
+                        .next()
+                        .is_some_and(|n| n.is_ascii_digit() || n == '-' || n == '+')))
+        })
+        .map(|(i, _)| i)
+        .unwrap_or(text.len());
+    let number: f64 = text[..end].parse().ok()?;
+    Some((number, text[end..].trim()))
+}
+
+impl Quantity {
+    /// The value in SI units, if its unit fits `kind`; the error names `file` and `key`.
+    pub fn si(&self, kind: Kind, file: &Path, key: &str) -> Result<f64, SimError> {
+        let value = match self {
+            Quantity::Number(x) => {
+                if kind == Kind::Ratio {
+                    *x
+                } else {
+                    return Err(SimError::value(
+                        file,
+                        key,
+                        format!(
+                            "missing unit: {} is a {}; write it as a string with a unit, e.g. \"{} {}\" (units: {})",
+                            x,
+                            kind.name(),
+                            x,
+                            kind.units()[0].0,
+                            kind.examples()
+                        ),
+                    ));
+                }
+            }
+            Quantity::Text(text) => {
+                let (number, unit) = split_number(text).ok_or_else(|| {
+                    SimError::value(
+                        file,
+                        key,
+                        format!("\"{text}\" is not \"<number> <unit>\" (e.g. \"150 bar\")"),
+                    )
+                })?;
+                let unit_n = normalise_unit(unit);
+                if unit_n.is_empty() && kind != Kind::Ratio {
+                    return Err(SimError::value(
+                        file,
+                        key,
+                        format!(
+                            "missing unit in \"{text}\": a {} needs one of {}",
+                            kind.name(),
+                            kind.examples()
+                        ),
+                    ));
+                }
+                let factor = kind
+                    .units()
+                    .iter()
+                    .find(|(u, _)| *u == unit_n)
+                    .map(|(_, f)| *f)
+                    .ok_or_else(|| {
+                        SimError::value(
+                            file,
+                            key,
+                            format!(
+                                "unit `{unit}` in \"{text}\" is not a unit of {}; use one of: {}",
+                                kind.name(),
+                                kind.examples()
+                            ),
+                        )
+                    })?;
+                number * factor
+            }
+        };
+        if !value.is_finite() {
+            return Err(SimError::value(file, key, "value is not a finite number"));
+        }
+        Ok(value)
+    }
+}
+
+/// Read `q` as `kind` and check `lo <= value <= hi` (SI units); the error states the bounds.
+pub fn si_in(
+    q: &Quantity,
+    kind: Kind,
+    file: &Path,
+    key: &str,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, SimError> {
+    let v = q.si(kind, file, key)?;
+    if v < lo || v > hi {
+        return Err(SimError::value(
+            file,
+            key,
+            format!(
+                "{} is out of bounds [{lo:e}, {hi:e}] (SI units, {})",
+                match q {
+                    Quantity::Text(t) => t.clone(),
+                    Quantity::Number(x) => x.to_string(),
+                },
+                kind.name()
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn q(s: &str) -> Quantity {
+        Quantity::Text(s.to_string())
+    }
+    fn p() -> &'static Path {
+        Path::new("m.toml")
+    }
+
+    #[test]
+    fn parses_the_units_of_the_brief() {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-30);
+        assert!(close(
+            q("25 cm³").si(Kind::Volume, p(), "k").unwrap(),
+            25e-6
+        ));
+        assert!(close(
+            q("150 bar").si(Kind::Pressure, p(), "k").unwrap(),
+            150e5
+        ));
+        assert!(close(q("0.2 N·m").si(Kind::Torque, p(), "k").unwrap(), 0.2));
+        assert!(close(
+            q("10 rpm").si(Kind::AngularSpeed, p(), "k").unwrap(),
+            10.0 * 2.0 * PI / 60.0
+        ));
+        assert!(close(
+            q("0.03 kg·m²").si(Kind::Inertia, p(), "k").unwrap(),
+            0.03
+        ));
+        assert!(close(
+            q("21 mm²/s")
+                .si(Kind::KinematicViscosity, p(), "k")
+                .unwrap(),
+            21e-6
+        ));
+        assert!(close(
+            q("0.2 N·m/deg")
+                .si(Kind::RotationalStiffness, p(), "k")
+                .unwrap(),
+            0.2 * 180.0 / PI
+        ));
+        assert!(close(
+            q("1.5e-3 s").si(Kind::Time, p(), "k").unwrap(),
+            1.5e-3
+        ));
+        assert!(close(
+            q("-15°").si(Kind::Angle, p(), "k").unwrap(),
+            -15.0 * PI / 180.0
+        ));
+        assert!(close(
+            Quantity::Number(0.7).si(Kind::Ratio, p(), "k").unwrap(),
+            0.7
+        ));
+    }
+
+    #[test]
+    fn wrong_or_missing_unit_names_file_and_key() {
+        let e = q("150 N·m")
+            .si(Kind::Pressure, p(), "relief.cracking")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.toml") && e.contains("relief.cracking") && e.contains("bar"),
+            "{e}"
+        );
+        let e = Quantity::Number(150.0)
+            .si(Kind::Pressure, p(), "x.y")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing unit") && e.contains("x.y"), "{e}");
+        let e = q("150")
+            .si(Kind::Pressure, p(), "x.y")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing unit"), "{e}");
+        let e = q("abc bar")
+            .si(Kind::Pressure, p(), "x.y")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not \"<number> <unit>\""), "{e}");
+        let e = si_in(&q("-2 cm³"), Kind::Volume, p(), "volumes.P", 0.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("out of bounds") && e.contains("volumes.P"),
+            "{e}"
+        );
+    }
+}

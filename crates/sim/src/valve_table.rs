@@ -1,0 +1,174 @@
+//! Reader of `areas/rotary_valve.csv`: flow area, perimeter and hydraulic diameter of every
+//! spool–sleeve passage against the relative angle (spool minus sleeve, degrees).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::SimError;
+use crate::table::Table1;
+
+/// One passage of the valve: an orifice between two named nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Passage {
+    /// Connection name as in the table, e.g. `P-LG`.
+    pub name: String,
+    /// Upstream node name (first part of the name).
+    pub from: String,
+    /// Downstream node name (second part).
+    pub to: String,
+    /// Table column of the area (m²).
+    pub area_col: usize,
+    /// Table column of the hydraulic diameter (m).
+    pub dh_col: usize,
+}
+
+/// The valve table in SI units: abscissa in radians, areas in m², diameters in m.
+#[derive(Debug, Clone)]
+pub struct ValveTable {
+    /// File it came from.
+    pub path: PathBuf,
+    /// Interpolation table.
+    pub table: Table1,
+    /// Passages in column order.
+    pub passages: Vec<Passage>,
+}
+
+fn table_err(path: &Path, message: impl Into<String>) -> SimError {
+    SimError::Table {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// Read every row of a CSV with a header into (header, rows of f64); messages give the line.
+pub(crate) fn read_numeric_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), SimError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| table_err(path, format!("bad header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut rows = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| table_err(path, format!("line {}: {e}", k + 2)))?;
+        let mut row = Vec::with_capacity(rec.len());
+        for (j, field) in rec.iter().enumerate() {
+            let v: f64 = field.parse().map_err(|_| {
+                table_err(
+                    path,
+                    format!(
+                        "line {}: column `{}`: `{field}` is not a number",
+                        k + 2,
+                        header[j]
+                    ),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(table_err(
+                    path,
+                    format!("line {}: column `{}` is not finite", k + 2, header[j]),
+                ));
+            }
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    if rows.len() < 2 {
+        return Err(table_err(path, "needs at least two data rows"));
+    }
+    Ok((header, rows))
+}
+
+impl ValveTable {
+    /// Read a valve table; every `C_area_mm2` column needs its `C_dh_mm` (or `C_perimeter_mm`).
+    pub fn read(path: &Path) -> Result<Self, SimError> {
+        let (header, rows) = read_numeric_csv(path)?;
+        if header.first().map(String::as_str) != Some("angle_deg") {
+            return Err(table_err(path, "first column must be `angle_deg`"));
+        }
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
+        let mut columns = Vec::new();
+        let mut passages = Vec::new();
+        for h in &header {
+            let Some(name) = h.strip_suffix("_area_mm2") else {
+                continue;
+            };
+            let Some((from, to)) = name.split_once('-') else {
+                return Err(table_err(
+                    path,
+                    format!("column `{h}`: connection name must be `A-B`"),
+                ));
+            };
+            let area: Vec<f64> = column(col(h).unwrap()).iter().map(|a| a * 1e-6).collect();
+            if let Some((k, a)) = area.iter().enumerate().find(|(_, a)| **a < 0.0) {
+                return Err(table_err(
+                    path,
+                    format!("line {}: `{h}` is negative ({} mm²)", k + 2, a * 1e6),
+                ));
+            }
+            let dh: Vec<f64> = if let Some(j) = col(&format!("{name}_dh_mm")) {
+                column(j).iter().map(|d| d * 1e-3).collect()
+            } else if let Some(j) = col(&format!("{name}_perimeter_mm")) {
+                let per = column(j);
+                area.iter()
+                    .zip(&per)
+                    .map(|(a, p)| if *p > 0.0 { 4.0 * a / (p * 1e-3) } else { 0.0 })
+                    .collect()
+            } else {
+                return Err(table_err(
+                    path,
+                    format!(
+                        "connection `{name}` has an area but neither `{name}_dh_mm` nor `{name}_perimeter_mm`"
+                    ),
+                ));
+            };
+            if let Some((k, _)) = area
+                .iter()
+                .zip(&dh)
+                .enumerate()
+                .find(|(_, (a, d))| **a > 0.0 && **d <= 0.0)
+            {
+                return Err(table_err(
+                    path,
+                    format!(
+                        "line {}: `{name}` has an area but no hydraulic diameter",
+                        k + 2
+                    ),
+                ));
+            }
+            passages.push(Passage {
+                name: name.to_string(),
+                from: from.to_string(),
+                to: to.to_string(),
+                area_col: columns.len(),
+                dh_col: columns.len() + 1,
+            });
+            columns.push(area);
+            columns.push(dh);
+        }
+        if passages.is_empty() {
+            return Err(table_err(path, "no `<A-B>_area_mm2` columns"));
+        }
+        let x = column(0).iter().map(|d| d.to_radians()).collect();
+        let table = Table1::new(x, columns, None).map_err(|m| table_err(path, m))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            table,
+            passages,
+        })
+    }
+
+    /// Area (m²) of the passage named `name` at relative angle `angle` (rad), if it exists.
+    pub fn area_at(&self, name: &str, angle: f64) -> Option<f64> {
+        let p = self.passages.iter().find(|p| p.name == name)?;
+        Some(self.table.at(p.area_col, &self.table.locate(angle)))
+    }
+}

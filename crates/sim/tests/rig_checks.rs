@@ -1,0 +1,203 @@
+//! Physics checks of the rig model (on analytic stand-in tables in a temp tree, with the
+//! shipped model, spring and rig files): volume balance, closed centre, displacement per
+//! revolution, convergence in tolerance and against an independent integrator.
+
+mod common;
+
+use std::f64::consts::TAU;
+
+use hydrosteer_sim::profile::Profile;
+use hydrosteer_sim::reference_solver::integrate_radau5;
+use hydrosteer_sim::rig::{Case, run_system};
+use hydrosteer_sim::solver::{SolverSettings, integrate};
+use hydrosteer_sim::system::{System, idx};
+
+const RPM: f64 = TAU / 60.0;
+
+#[test]
+fn volume_balance_within_a_tenth_of_a_percent() {
+    for (label, rig, _d) in common::rigs() {
+        let r = rig
+            .run(Case {
+                relief: 100e5,
+                speed: 10.0 * RPM,
+            })
+            .unwrap();
+        // supply = tank + relief + compressibility (nodes and chambers) + chamber volume change
+        println!(
+            "{label}: balance {:e} of supply, {:e} of throughput",
+            r.balance_error, r.balance_error_throughput
+        );
+        assert!(
+            r.balance_error.abs() < 1e-3,
+            "{label}: relative to supply: {:e}",
+            r.balance_error
+        );
+        assert!(
+            r.balance_error_throughput.abs() < 1e-3,
+            "{label}: relative to throughput: {:e}",
+            r.balance_error_throughput
+        );
+    }
+}
+
+#[test]
+fn closed_centre_passes_no_flow_from_p() {
+    for (label, rig, _d) in common::rigs() {
+        let sys = System::new(
+            rig.model.clone(),
+            rig.system(
+                &rig.model,
+                Case {
+                    relief: 100e5,
+                    speed: RPM,
+                },
+            )
+            .unwrap()
+            .load,
+            Profile::still(2.0),
+        )
+        .unwrap();
+        let x0 = sys.initial_state();
+        let (xs, _) = integrate(&sys, &x0, &[2.0], &[1.0, 2.0], &rig.solver).unwrap();
+        for x in &xs {
+            let d = sys.diagnostics(x, 2.0);
+            assert!(
+                d.valve_angle.abs() < 1e-6,
+                "valve moved: {} rad",
+                d.valve_angle
+            );
+            assert!(
+                d.q_valve_from_p.abs() < 1e-12,
+                "flow from P: {} m³/s",
+                d.q_valve_from_p
+            );
+            // the supply spills everything at stand-by (margin above a drained LS)
+            assert!(
+                d.q_supply.abs() < 1e-3 * rig.model.supply.flow,
+                "supply into P: {}",
+                d.q_supply
+            );
+            let p_p = x[idx::PRESSURES];
+            assert!(
+                (p_p - rig.model.supply.bypass.cracking).abs() < 3e5,
+                "{label}: stand-by pressure {} bar",
+                p_p / 1e5
+            );
+        }
+    }
+}
+
+#[test]
+fn one_wheel_revolution_displaces_the_orbit_displacement() {
+    for (label, rig, _d) in common::rigs() {
+        let table = rig.model.displacement();
+        assert!(
+            (table / 245e-6 - 1.0).abs() < 0.01,
+            "{label}: tables give {} cm³/rev",
+            table * 1e6
+        );
+        for speed in [1.0, 10.0] {
+            let r = rig
+                .run(Case {
+                    relief: 25e5,
+                    speed: speed * RPM,
+                })
+                .unwrap();
+            let err = r.displacement_per_rev / 245e-6 - 1.0;
+            println!(
+                "{label}: {speed} rpm, 25 bar: {:.2} cm³ per revolution ({:+.2} %)",
+                r.displacement_per_rev * 1e6,
+                err * 100.0
+            );
+            assert!(
+                err.abs() < 0.02,
+                "{label}: {} cm³ per revolution ({:+.2} %)",
+                r.displacement_per_rev * 1e6,
+                err * 100.0
+            );
+        }
+    }
+}
+
+/// Mean CW and CCW torque and mid-stroke P and R pressures from sampled states.
+fn summary(sys: &System, times: &[f64], xs: &[Vec<f64>]) -> [f64; 4] {
+    let mut acc = [(0.0, 0usize); 2];
+    for (t, x) in times.iter().zip(xs) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            let w = sys.profile.averaging_window(k);
+            if *t >= w.0 && *t <= w.1 {
+                a.0 += sys.diagnostics(x, *t).driver_torque;
+                a.1 += 1;
+            }
+        }
+    }
+    let w = sys.profile.averaging_window(0);
+    let mid = times.iter().position(|t| *t >= 0.5 * (w.0 + w.1)).unwrap();
+    [
+        -acc[0].0 / acc[0].1 as f64,
+        acc[1].0 / acc[1].1 as f64,
+        xs[mid][idx::PRESSURES],
+        xs[mid][idx::PRESSURES + 5],
+    ]
+}
+
+#[test]
+fn converges_in_tolerance_and_agrees_with_radau5() {
+    for (label, rig, _d) in common::rigs() {
+        let sys = rig
+            .system(
+                &rig.model,
+                Case {
+                    relief: 100e5,
+                    speed: 50.0 * RPM,
+                },
+            )
+            .unwrap();
+        let x0 = sys.initial_state();
+        let stops = sys.profile.breakpoints();
+        // samples every 2° of wheel angle
+        let dt = 2f64.to_radians() / sys.profile.speed;
+        let times: Vec<f64> = (0..(sys.profile.duration() / dt) as usize)
+            .map(|k| k as f64 * dt)
+            .collect();
+        let run = |rtol| {
+            let (xs, _) = integrate(
+                &sys,
+                &x0,
+                &stops,
+                &times,
+                &SolverSettings { rtol, ..rig.solver },
+            )
+            .unwrap();
+            summary(&sys, &times, &xs)
+        };
+        // the run file's (shipped) tolerance against a tight one
+        let coarse = run(rig.solver.rtol);
+        let fine = run(1e-7);
+        let (xs, _) = integrate_radau5(&sys, &x0, &stops, &times, 1e-6, 1.0).unwrap();
+        let radau = summary(&sys, &times, &xs);
+        println!(
+            "{label}: [T_cw, T_ccw, p_P, p_R] rtol {:e} {coarse:?}, 1e-7 {fine:?}, Radau5 {radau:?}",
+            rig.solver.rtol
+        );
+        for k in 0..4 {
+            assert!(
+                (coarse[k] / fine[k] - 1.0).abs() < 5e-3,
+                "{label}: quantity {k}: rtol {:e} {} vs 1e-7 {}",
+                rig.solver.rtol,
+                coarse[k],
+                fine[k]
+            );
+            assert!(
+                (radau[k] / fine[k] - 1.0).abs() < 5e-3,
+                "{label}: quantity {k}: Radau5 {} vs BDF {}",
+                radau[k],
+                fine[k]
+            );
+        }
+        // and a whole rig evaluation at the run file's tolerance
+        let r = run_system(sys.clone(), rig.interval, &rig.solver).unwrap();
+        assert!((r.torque_cw / fine[0] - 1.0).abs() < 5e-3);
+    }
+}

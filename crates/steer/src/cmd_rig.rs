@@ -1,0 +1,198 @@
+//! `steer rig`: the test-rig matrix in parallel, then rig.csv, one time series per run, plots.
+//! Every run finishes before anything is written, so a failure leaves no partial output.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use hydrosteer_plot::{Chart, write_panels};
+use hydrosteer_sim::model::NODES;
+use hydrosteer_sim::output::write_text_atomic;
+use hydrosteer_sim::rig::{Rig, RunResult};
+use hydrosteer_sim::system::idx;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+const RPM: f64 = 60.0 / std::f64::consts::TAU;
+
+/// File stem of one run.
+pub fn run_name(r: &RunResult) -> String {
+    format!(
+        "relief_{:.0}bar_speed_{}rpm",
+        r.case.relief / 1e5,
+        fmt_num(r.case.speed * RPM)
+    )
+}
+
+fn fmt_num(x: f64) -> String {
+    let s = format!("{x:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// Run all cases of `rig` in parallel with a progress bar.
+pub fn run_matrix(rig: &Rig) -> Result<Vec<(RunResult, f64)>, String> {
+    let cases = rig.cases();
+    let bar = ProgressBar::new(cases.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
+            .map_err(|e| e.to_string())?,
+    );
+    let results: Vec<Result<(RunResult, f64), String>> = cases
+        .par_iter()
+        .map(|&case| {
+            let t0 = Instant::now();
+            let r = rig.run(case).map_err(|e| {
+                format!(
+                    "run at {:.0} bar, {} rpm: {e}",
+                    case.relief / 1e5,
+                    fmt_num(case.speed * RPM)
+                )
+            });
+            bar.inc(1);
+            r.map(|r| (r, t0.elapsed().as_secs_f64()))
+        })
+        .collect();
+    bar.finish_and_clear();
+    results.into_iter().collect()
+}
+
+/// Time-series CSV of one run.
+pub fn time_series_csv(r: &RunResult) -> String {
+    let mut s = String::from(
+        "time_s,sw_angle_deg,sw_cmd_deg,sw_torque_Nm,valve_angle_deg,sleeve_angle_deg,p_P_bar,p_LS_bar,p_L_bar,p_R_bar,p_LG_bar,p_RG_bar,p_LG2_bar,p_RG2_bar,q_supply_lpm,q_valve_from_P_lpm,q_relief_L_lpm,q_relief_R_lpm,orbit_angle_deg,shift_valve_open\n",
+    );
+    let p = |x: &[f64], name: &str| {
+        x[idx::PRESSURES + NODES.iter().position(|n| *n == name).unwrap()] / 1e5
+    };
+    for (t, x) in r.times.iter().zip(&r.states) {
+        let d = r.system.diagnostics(x, *t);
+        let cmd = r.system.profile.command(*t);
+        writeln!(
+            s,
+            "{t:.6},{:.5},{:.5},{:.6},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5},{:.5},{:.4},{:.5}",
+            x[idx::COLUMN_ANGLE].to_degrees(),
+            cmd.0.to_degrees(),
+            d.driver_torque,
+            d.valve_angle.to_degrees(),
+            x[idx::SLEEVE_ANGLE].to_degrees(),
+            p(x, "P"),
+            p(x, "LS"),
+            p(x, "L"),
+            p(x, "R"),
+            p(x, "LG"),
+            p(x, "RG"),
+            p(x, "LG2"),
+            p(x, "RG2"),
+            d.q_supply * 6e4,
+            d.q_valve_from_p * 6e4,
+            d.q_relief.0 * 6e4,
+            d.q_relief.1 * 6e4,
+            d.orbit_angle.to_degrees(),
+            d.shift
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// rig.csv: one row per condition.
+pub fn rig_csv(results: &[(RunResult, f64)]) -> String {
+    let mut s = String::from(
+        "relief_bar,speed_rpm,torque_cw_Nm,torque_ccw_Nm,torque_mean_Nm,q_supply_mean_lpm,p_P_peak_bar,p_LS_peak_bar,p_L_peak_bar,p_R_peak_bar,displacement_cm3_per_rev,volume_balance_error,steps,rhs_evaluations,jacobian_evaluations,wall_time_s\n",
+    );
+    for (r, wall) in results {
+        writeln!(
+            s,
+            "{:.3},{},{:.5},{:.5},{:.5},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3e},{},{},{},{:.3}",
+            r.case.relief / 1e5,
+            fmt_num(r.case.speed * RPM),
+            r.torque_cw,
+            r.torque_ccw,
+            0.5 * (r.torque_cw + r.torque_ccw),
+            r.mean_supply_flow * 6e4,
+            r.peak[0] / 1e5,
+            r.peak[1] / 1e5,
+            r.peak[2] / 1e5,
+            r.peak[3] / 1e5,
+            r.displacement_per_rev * 1e6,
+            r.balance_error,
+            r.stats.steps,
+            r.stats.rhs_evaluations,
+            r.stats.jacobian_evaluations,
+            wall
+        )
+        .unwrap();
+    }
+    s
+}
+
+fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, Vec<Chart>) {
+    let mut by_time = Vec::new();
+    let mut by_angle = Vec::new();
+    for &speed in speeds {
+        let title = format!("{} rpm", fmt_num(speed * RPM));
+        let mut ct = Chart::new(title.clone(), "time (s)", "steering-wheel torque (N·m)");
+        let mut ca = Chart::new(
+            title,
+            "steering-wheel angle (deg)",
+            "steering-wheel torque (N·m)",
+        );
+        for (r, _) in results.iter().filter(|(r, _)| r.case.speed == speed) {
+            let label = format!("{:.0} bar", r.case.relief / 1e5);
+            let mut pt = Vec::new();
+            let mut pa = Vec::new();
+            for (t, x) in r.times.iter().zip(&r.states) {
+                let d = r.system.diagnostics(x, *t);
+                pt.push((*t, d.driver_torque));
+                pa.push((x[idx::COLUMN_ANGLE].to_degrees(), d.driver_torque));
+            }
+            ct = ct.line(label.clone(), pt);
+            ca = ca.line(label, pa);
+        }
+        by_time.push(ct);
+        by_angle.push(ca);
+    }
+    (by_time, by_angle)
+}
+
+/// `steer rig RUN --out DIR`.
+pub fn run(run_file: &Path, out: &Path) -> Result<(), String> {
+    let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
+    for w in &rig.model.warnings {
+        eprintln!("steer: warning: {w}");
+    }
+    let t0 = Instant::now();
+    let results = run_matrix(&rig)?;
+    let wall = t0.elapsed().as_secs_f64();
+    // everything computed: now write
+    let w = |name: &str, text: &str| {
+        write_text_atomic(&out.join(name), text).map_err(|e| e.to_string())
+    };
+    for (r, _) in &results {
+        w(&format!("runs/{}.csv", run_name(r)), &time_series_csv(r))?;
+    }
+    let (by_time, by_angle) = torque_charts(&results, &rig.speeds);
+    let cols = by_time.len().min(2);
+    write_panels(&out.join("torque_vs_time.svg"), &by_time, cols).map_err(|e| e.to_string())?;
+    write_panels(&out.join("torque_vs_angle.svg"), &by_angle, cols).map_err(|e| e.to_string())?;
+    write_panels(&out.join("torque_vs_angle.png"), &by_angle, cols).map_err(|e| e.to_string())?;
+    let summary = serde_json::json!({
+        "run_file": run_file.display().to_string(),
+        "model": rig.model.path.display().to_string(),
+        "runs": results.len(),
+        "wall_time_s": wall,
+        "warnings": rig.model.warnings,
+        "torque_definition": "mean PID driver torque over the middle 80 % of each constant-speed stroke; CW first (angle decreasing), reported as magnitudes",
+    });
+    w(
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).unwrap(),
+    )?;
+    w("rig.csv", &rig_csv(&results))?;
+    eprintln!(
+        "steer: {} runs in {wall:.1} s → {}",
+        results.len(),
+        out.join("rig.csv").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,98 @@
+//! `steer`: dynamic simulation of a hydrostatic steering unit.
+//!
+//! ```text
+//! steer rig sim/rig/table1.toml --out DIR        the Table 1 matrix on the test rig
+//! steer calibrate sim/rig/table1.toml --out DIR  fit column friction to paper Table 2
+//! steer synth-tables --out DIR                   analytic stand-in tables (development)
+//! ```
+
+mod cmd_calibrate;
+mod cmd_rig;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "steer",
+    version,
+    about = "Dynamic simulation of hydrostatic steering units"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a rig matrix (relief pressures × wheel speeds) and write rig.csv, time series, plots.
+    Rig {
+        /// Rig run file, e.g. sim/rig/table1.toml.
+        run: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Fit the column friction so the mean CW/CCW torque matches paper Table 2.
+    Calibrate {
+        /// Rig run file whose model and speeds are used.
+        run: PathBuf,
+        /// Output folder (calibrated model, report).
+        #[arg(long)]
+        out: PathBuf,
+        /// Relief pressure assumed for Table 2.
+        #[arg(long, default_value = "100 bar")]
+        relief: String,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Rewrite the model file's [column.friction] with the fitted values.
+        #[arg(long)]
+        update_model: bool,
+    },
+    /// Write analytic stand-in valve and orbit tables (not geometry results).
+    SynthTables {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn pool(jobs: Option<usize>) -> Result<(), String> {
+    if let Some(j) = jobs {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build_global()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Rig { run, out, jobs } => pool(jobs).and_then(|_| cmd_rig::run(&run, &out)),
+        Command::Calibrate {
+            run,
+            out,
+            relief,
+            jobs,
+            update_model,
+        } => pool(jobs).and_then(|_| cmd_calibrate::run(&run, &out, &relief, update_model)),
+        Command::SynthTables { out } => {
+            hydrosteer_sim::synthetic::write_all(&out).map_err(|e| e.to_string())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("steer: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The main job on the shipped reference data, from meshes to the test-rig torque table:
+#   1. rotary-valve flow areas from the reference spool and sleeve meshes (areas/rotary_valve.*)
+#   2. chamber volumes and commutation areas of both orbit motors (areas/orbit_60.*, orbit_185.*)
+#   3. the paper's Table 1 test-rig matrix on the baseline model (out/rig/)
+# Usage: bash scripts/reference.sh [OUT_DIR]   (default: out/)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-out}
+cargo build --release -p flowareas -p steer
+bin=target/release
+"$bin/flowareas" mesh meshes/spool.stl meshes/sleeve.stl --out areas/
+"$bin/flowareas" plot areas/rotary_valve.csv --out areas/
+for size in 60 185; do
+  "$bin/flowareas" gerotor meshes/gerotor_orbit_${size}_rotor.stl meshes/gerotor_orbit_${size}_stator.stl --out areas/
+  "$bin/flowareas" plot areas/orbit_${size}.csv --out areas/
+done
+"$bin/steer" rig sim/rig/table1.toml --out "$out/rig"
+echo "tables in areas/, rig results in $out/rig/"
