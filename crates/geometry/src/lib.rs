@@ -11,9 +11,11 @@
 #![warn(missing_docs)]
 
 pub mod error;
+mod fast_hash;
 pub mod gerotor;
 pub mod mesh;
 pub mod output;
+pub mod polygon;
 pub mod scan;
 pub mod valve;
 

@@ -11,9 +11,8 @@
 //! syntax error names its line. Writing binary STL uses `stl_io`; OBJ reading uses `tobj`.
 
 use crate::error::{GeometryError, Result};
+use crate::fast_hash::FastMap;
 use crate::output::write_atomic;
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::path::Path;
 
 /// An indexed triangle mesh, coordinates in the unit of the file it came from.
@@ -315,32 +314,11 @@ fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     Ok(index_soup(&soup))
 }
 
-/// A multiplicative hasher for bit patterns of coordinates; vertex merging of a million
-/// triangles spends most of its time hashing, and SipHash is several times slower here.
-#[derive(Default)]
-struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(i as u64);
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
 /// Merge bit-identical vertices of a triangle soup (three entries a triangle).
 fn index_soup(soup: &[[f32; 3]]) -> Mesh {
-    let mut map: HashMap<[u32; 3], u32, BuildHasherDefault<FxHasher>> =
-        HashMap::with_capacity_and_hasher(soup.len() / 2, Default::default());
+    // Vertex merging of a million triangles spends most of its time hashing: a fast hasher.
+    let mut map: FastMap<[u32; 3], u32> =
+        FastMap::with_capacity_and_hasher(soup.len() / 2, Default::default());
     let mut vertices = Vec::with_capacity(soup.len() / 2);
     let mut triangles = Vec::with_capacity(soup.len() / 3);
     let mut tri = [0u32; 3];
@@ -559,6 +537,15 @@ mod tests {
             vertices,
             triangles,
         }
+    }
+
+    #[test]
+    fn hand_written_ascii_fixture_reads_as_the_cube() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/cube_ascii.stl");
+        let m = read_mesh(&path).unwrap();
+        assert_eq!((m.vertices.len(), m.triangles.len()), (8, 12));
+        assert!((m.signed_volume() - 1.0).abs() < 1e-12);
     }
 
     #[test]

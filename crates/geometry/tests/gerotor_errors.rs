@@ -467,7 +467,7 @@ fn a_rotor_with_a_spline_bore_gives_the_same_table() {
         vertices,
         triangles,
     };
-    let area = hydrosteer_geometry::gerotor::profile::polygon_area(&hole);
+    let area = hydrosteer_geometry::polygon::signed_area(&hole);
     assert!(
         (solid.signed_volume() - bored.signed_volume() - area * (hi[2] - lo[2])).abs()
             < 1e-3 * area * (hi[2] - lo[2])

@@ -2,9 +2,9 @@
 //! touches it at the Camus point and none cuts into it), the exact chamber areas add up, and
 //! the extremes fall where the kinematics says.
 
-use hydrosteer_geometry::gerotor::profile::polygon_area;
 use hydrosteer_geometry::gerotor::synth::reference_meshes;
 use hydrosteer_geometry::gerotor::{GerotorParams, ReferenceGerotor};
+use hydrosteer_geometry::polygon::signed_area;
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
@@ -59,7 +59,7 @@ fn every_roller_touches_the_rotor_at_the_camus_point_and_none_cuts_it() {
 #[test]
 fn exact_chambers_and_rotor_fill_the_cavity() {
     let (params, g) = reference();
-    let rotor = polygon_area(&g.rotor_outline(20_000));
+    let rotor = signed_area(&g.rotor_outline(20_000));
     let cavity = g.cavity_area();
     for step in 0..20 {
         let theta = step as f64 * 0.31;
@@ -94,10 +94,10 @@ fn generated_meshes_are_closed_outward_prisms_of_the_profile() {
     let (params, g) = reference();
     let b = 0.006;
     let [rotor, stator, openings, ins, outs] = reference_meshes(&params, &g, b);
-    let rotor_area = polygon_area(&g.rotor_outline(params.rotor_segments_per_tooth));
+    let rotor_area = signed_area(&g.rotor_outline(params.rotor_segments_per_tooth));
     assert!((rotor.signed_volume() * 1e-9 - rotor_area * b).abs() < 1e-6 * rotor_area * b);
     let ring = PI * params.outer_radius.powi(2);
-    let inner = polygon_area(&g.stator_outline(params.roller_segments, params.bore_segments));
+    let inner = signed_area(&g.stator_outline(params.roller_segments, params.bore_segments));
     // The outside is a polygon with vertices at the cavity vertices' angles: a bit under πR².
     let v = stator.signed_volume() * 1e-9;
     assert!(

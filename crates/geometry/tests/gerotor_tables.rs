@@ -4,9 +4,9 @@
 //! like any CAD export.
 
 use hydrosteer_geometry::gerotor::pipeline::GerotorSet;
-use hydrosteer_geometry::gerotor::profile::polygon_area;
 use hydrosteer_geometry::gerotor::synth::{SynthReport, write_reference};
 use hydrosteer_geometry::gerotor::{GerotorParams, OrbitSummary, OrbitTable, ReferenceGerotor};
+use hydrosteer_geometry::polygon::signed_area;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -189,12 +189,7 @@ fn chambers_and_rotor_fill_the_housing_cavity() {
                 OverlayRule::Difference,
                 FillRule::NonZero,
             );
-            let free: f64 = shapes
-                .iter()
-                .flatten()
-                .map(|c| polygon_area(c))
-                .sum::<f64>()
-                * 1e-6;
+            let free: f64 = shapes.iter().flatten().map(|c| signed_area(c)).sum::<f64>() * 1e-6;
             let chambers: f64 = (0..sec.n).map(|c| m.table.volume[c][i]).sum::<f64>() / sec.width;
             worst = worst.max(
                 ((chambers + sec.rotor_area) - (free + sec.rotor_area)).abs() / sec.cavity_area,

@@ -4,7 +4,8 @@
 //! geometry. Checked at the shipped resolution (chord error 0.001 mm) within 0.5 %, and the
 //! error must fall as the mesh is refined.
 
-use hydrosteer_geometry::valve::flow_area::{SleeveOpening, SpoolOpening, is_convex, passages_at};
+use hydrosteer_geometry::polygon::is_convex;
+use hydrosteer_geometry::valve::flow_area::{SleeveOpening, SpoolOpening, passages_at};
 use hydrosteer_geometry::valve::openings::{openings, reaches_bore};
 use hydrosteer_geometry::valve::tube_mesher::{Cut, Depth, Footprint, TubeSpec, tube_mesh};
 use std::f64::consts::PI;

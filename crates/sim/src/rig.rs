@@ -381,8 +381,8 @@ impl crate::solver::OdeProblem for System {
     fn to_solver(&self, t: f64, x: &[f64], y: &mut [f64]) {
         System::to_solver(self, t, x, y)
     }
-    fn from_solver(&self, t: f64, y: &[f64], x: &mut [f64]) {
-        System::from_solver(self, t, y, x)
+    fn to_physical(&self, t: f64, y: &[f64], x: &mut [f64]) {
+        System::to_physical(self, t, y, x)
     }
     fn solver_rhs(&self, y: &[f64], t: f64, dy: &mut [f64]) {
         System::solver_rhs(self, y, t, dy)

@@ -76,10 +76,11 @@ pub trait OdeProblem {
         y.copy_from_slice(x)
     }
     /// x from y (inverse of [`OdeProblem::to_solver`]).
-    fn from_solver(&self, _t: f64, y: &[f64], x: &mut [f64]) {
+    fn to_physical(&self, _t: f64, y: &[f64], x: &mut [f64]) {
         x.copy_from_slice(y)
     }
-    /// dy/dt in solver coordinates.
+    /// dy/dt in solver coordinates (a problem that overrides the coordinates overrides this,
+    /// [`OdeProblem::solver_jacobian`] and [`OdeProblem::solver_jac_mul`] with them).
     fn solver_rhs(&self, y: &[f64], t: f64, dy: &mut [f64]) {
         self.rhs(y, t, dy)
     }
@@ -171,6 +172,10 @@ pub fn integrate<P: OdeProblem>(
             state: problem.describe(x0),
         })?;
     ode.ode_options.max_number_timesteps = settings.max_steps;
+    // Newton stops at 0.5 of the error tolerance instead of diffsol's 0.2: on the rig run 11 %
+    // fewer right-hand sides and 10 % fewer Jacobians, 3 % more steps, the same agreement with
+    // rtol 1e-7 and Radau5 (tests/rig_checks.rs)
+    ode.ode_options.nonlinear_solver_tolerance = 0.5;
     let fail = |time: f64, reason: String, x: &[f64]| SimError::Solver {
         time,
         reason,
@@ -179,7 +184,7 @@ pub fn integrate<P: OdeProblem>(
     // the same from a state in solver coordinates
     let fail_y = |time: f64, reason: String, y: &[f64]| {
         let mut x = vec![0.0; n];
-        problem.from_solver(time, y, &mut x);
+        problem.to_physical(time, y, &mut x);
         fail(time, reason, &x)
     };
     let mut solver: Bdf<'_, _, NalgebraLU<f64>> =
@@ -233,7 +238,7 @@ pub fn integrate<P: OdeProblem>(
                         .clone_as_vec()
                 };
                 let mut x = vec![0.0; n];
-                problem.from_solver(samples[next], &y, &mut x);
+                problem.to_physical(samples[next], &y, &mut x);
                 out.push(x);
                 next += 1;
             }

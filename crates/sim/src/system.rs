@@ -179,17 +179,25 @@ impl System {
 
     /// Right-hand side in any scalar.
     pub fn rhs<T: Real>(&self, x: &[T], t: f64, dx: &mut [T]) {
+        let mut mech = [c::<T>(0.0); idx::PRESSURES];
+        mech.copy_from_slice(&x[..idx::PRESSURES]);
+        self.rhs_with(&mech, x, t, dx);
+    }
+
+    /// [`System::rhs`] with the mechanical states (the first [`idx::PRESSURES`]) taken from
+    /// `mech` and the rest from `x` (so the solver coordinates need no copy of the state).
+    fn rhs_with<T: Real>(&self, mech: &[T; idx::PRESSURES], x: &[T], t: f64, dx: &mut [T]) {
         let m = &self.model;
         let cmd = self.profile.command(t);
-        let th_c = x[idx::COLUMN_ANGLE];
-        let w_c = x[idx::COLUMN_SPEED];
-        let th_s = x[idx::SLEEVE_ANGLE];
-        let w_s = x[idx::SLEEVE_SPEED];
+        let th_c = mech[idx::COLUMN_ANGLE];
+        let w_c = mech[idx::COLUMN_SPEED];
+        let th_s = mech[idx::SLEEVE_ANGLE];
+        let w_s = mech[idx::SLEEVE_SPEED];
         let delta = th_c - th_s;
         let rate = w_c - w_s;
 
         // mechanics
-        let t_drv = m.driver.torque(cmd, th_c, w_c, x[idx::PID_INTEGRAL]);
+        let t_drv = m.driver.torque(cmd, th_c, w_c, mech[idx::PID_INTEGRAL]);
         let t_spring = m.spring.torque(delta);
         let t_pin = m.pin.torque(delta, rate);
         let t_ss = m.spool_sleeve_friction.torque(rate);
@@ -320,8 +328,8 @@ impl System {
         // driver torque through k_p = 120 N·m/rad); speeds 1 rad/s (the derivative gain and
         // the friction laws see them directly; 10 rad/s made the 50 rpm torque 0.9 % off);
         // PID integral 1e-2 rad·s; pressures 10 bar (100 bar on the chamber pressures saved
-        // 6 % of the steps but moved the 50 rpm torque by 0.45 % instead of 0.03 %; 1000 bar on
-        // the nodes broke the volume balance); integrated volumes 100 cm³ (they feed nothing
+        // 6 % of the steps but moved the 50 rpm torque by 0.45 % instead of 0.03 %; 10⁴ bar on the
+        // nodes broke the volume balance); integrated volumes 100 cm³ (they feed nothing
         // and barely steer the step).
         let mut s = vec![1e6; self.n];
         s[idx::COLUMN_ANGLE] = 1e-2;
@@ -395,7 +403,7 @@ impl System {
     }
 
     /// The physical state x from solver coordinates y (inverse of [`System::to_solver`]).
-    pub fn from_solver<T: Real>(&self, t: f64, y: &[T], x: &mut [T]) {
+    pub fn to_physical<T: Real>(&self, t: f64, y: &[T], x: &mut [T]) {
         x.copy_from_slice(y);
         x[idx::COLUMN_ANGLE] = y[idx::COLUMN_ANGLE] + self.profile.command(t).0;
         x[idx::SLEEVE_ANGLE] = x[idx::COLUMN_ANGLE] - y[idx::SLEEVE_ANGLE];
@@ -404,9 +412,9 @@ impl System {
 
     /// dy/dt in the solver coordinates of [`System::to_solver`].
     pub fn solver_rhs<T: Real>(&self, y: &[T], t: f64, dy: &mut [T]) {
-        let mut x = y.to_vec();
-        self.from_solver(t, y, &mut x);
-        self.rhs(&x, t, dy);
+        let mut mech = [c::<T>(0.0); idx::PRESSURES];
+        self.to_physical(t, &y[..idx::PRESSURES], &mut mech);
+        self.rhs_with(&mech, y, t, dy);
         let (w_c, a_c) = (dy[idx::COLUMN_ANGLE], dy[idx::COLUMN_SPEED]);
         dy[idx::COLUMN_ANGLE] = w_c - self.profile.command(t).1;
         dy[idx::SLEEVE_ANGLE] = w_c - dy[idx::SLEEVE_ANGLE];
@@ -467,5 +475,109 @@ impl System {
             total += s * h / 3.0;
         }
         total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::{Case, Rig};
+
+    /// The shipped rig on the analytic stand-in tables, in a temp tree.
+    fn rig() -> (Rig, tempfile::TempDir) {
+        let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let dir = tempfile::tempdir().unwrap();
+        crate::synthetic::write_all(&dir.path().join("areas")).unwrap();
+        for sub in ["sim/models", "sim/rig"] {
+            std::fs::create_dir_all(dir.path().join(sub)).unwrap();
+            for e in std::fs::read_dir(repo.join(sub)).unwrap() {
+                let e = e.unwrap();
+                std::fs::copy(e.path(), dir.path().join(sub).join(e.file_name())).unwrap();
+            }
+        }
+        (
+            Rig::load(&dir.path().join("sim/rig/table1.toml")).unwrap(),
+            dir,
+        )
+    }
+
+    #[test]
+    fn solver_coordinates_are_the_same_equations() {
+        let (rig, _dir) = rig();
+        let sys = rig
+            .system(
+                &rig.model,
+                Case {
+                    relief: 100e5,
+                    speed: 0.5,
+                },
+            )
+            .unwrap();
+        // a state mid-stroke, off the command, with a deflection
+        let t = 1.3;
+        let mut x = sys.initial_state();
+        let cmd = sys.profile.command(t);
+        x[idx::COLUMN_ANGLE] = cmd.0 - 0.01;
+        x[idx::COLUMN_SPEED] = cmd.1 + 0.02;
+        x[idx::PID_INTEGRAL] = 1e-3;
+        x[idx::SLEEVE_ANGLE] = cmd.0 - 0.06;
+        x[idx::SLEEVE_SPEED] = cmd.1 - 0.03;
+        x[idx::PRESSURES + 2] = 40e5;
+        // round trip: by hand, y = (θ_c − θ_cmd, ω_c, I, θ_c − θ_s, ω_c − ω_s, p…)
+        let mut y = vec![0.0; sys.n];
+        sys.to_solver(t, &x, &mut y);
+        assert!((y[idx::COLUMN_ANGLE] + 0.01).abs() < 1e-12);
+        assert!((y[idx::SLEEVE_ANGLE] - 0.05).abs() < 1e-12);
+        assert!((y[idx::SLEEVE_SPEED] - 0.05).abs() < 1e-12);
+        let mut back = vec![0.0; sys.n];
+        sys.to_physical(t, &y, &mut back);
+        for (a, b) in x.iter().zip(&back) {
+            assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} {b}");
+        }
+        // dy/dt is the chain rule of dx/dt
+        let (mut dx, mut dy) = (vec![0.0; sys.n], vec![0.0; sys.n]);
+        sys.rhs(&x, t, &mut dx);
+        sys.solver_rhs(&y, t, &mut dy);
+        assert!((dy[idx::COLUMN_ANGLE] - (dx[idx::COLUMN_ANGLE] - cmd.1)).abs() < 1e-9);
+        assert!(
+            (dy[idx::SLEEVE_ANGLE] - (dx[idx::COLUMN_ANGLE] - dx[idx::SLEEVE_ANGLE])).abs() < 1e-9
+        );
+        assert!(
+            (dy[idx::SLEEVE_SPEED] - (dx[idx::COLUMN_SPEED] - dx[idx::SLEEVE_SPEED])).abs() < 1e-6
+        );
+        for k in [
+            idx::COLUMN_SPEED,
+            idx::PID_INTEGRAL,
+            idx::PRESSURES + 2,
+            sys.q_tank,
+        ] {
+            assert!(
+                (dy[k] - dx[k]).abs() <= 1e-9 * dx[k].abs().max(1e-9),
+                "state {k}"
+            );
+        }
+        // the dense Jacobian in solver coordinates against J·v by single duals, column by column
+        let mut jac = vec![0.0; sys.n * sys.n];
+        sys.solver_jacobian(&y, t, &mut jac);
+        let mut v = vec![0.0; sys.n];
+        let mut jv = vec![0.0; sys.n];
+        for j in [
+            idx::COLUMN_ANGLE,
+            idx::SLEEVE_ANGLE,
+            idx::SLEEVE_SPEED,
+            idx::PRESSURES + 2,
+        ] {
+            v.fill(0.0);
+            v[j] = 1.0;
+            sys.solver_jac_mul(&y, t, &v, &mut jv);
+            for i in 0..sys.n {
+                let a = jac[i * sys.n + j];
+                assert!(
+                    (a - jv[i]).abs() <= 1e-9 * a.abs().max(1e-6),
+                    "J[{i}][{j}] {a} {}",
+                    jv[i]
+                );
+            }
+        }
     }
 }

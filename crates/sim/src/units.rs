@@ -57,6 +57,16 @@ pub enum Kind {
     FlowGain,
     /// Dimensionless (bare number or `%`).
     Ratio,
+    /// kg.
+    Mass,
+    /// N/rad, the cornering stiffness of a tyre or an axle.
+    CorneringStiffness,
+    /// m/s.
+    Speed,
+    /// Hz.
+    Frequency,
+    /// m³/rad, a pump's or motor's displacement.
+    Displacement,
 }
 
 impl Kind {
@@ -79,6 +89,11 @@ impl Kind {
             Kind::Time => "time",
             Kind::FlowGain => "flow gain",
             Kind::Ratio => "ratio",
+            Kind::Mass => "mass",
+            Kind::CorneringStiffness => "cornering stiffness",
+            Kind::Speed => "speed",
+            Kind::Frequency => "frequency",
+            Kind::Displacement => "displacement",
         }
     }
 
@@ -125,6 +140,20 @@ impl Kind {
                 ("cm3/s/bar", 1e-6 / 1e5),
             ],
             Kind::Ratio => &[("", 1.0), ("%", 0.01)],
+            Kind::Mass => &[("kg", 1.0), ("t", 1e3)],
+            Kind::CorneringStiffness => &[
+                ("N/rad", 1.0),
+                ("kN/rad", 1e3),
+                ("N/deg", 1.0 / DEG),
+                ("kN/deg", 1e3 / DEG),
+            ],
+            Kind::Speed => &[("m/s", 1.0), ("km/h", 1.0 / 3.6)],
+            Kind::Frequency => &[("Hz", 1.0)],
+            Kind::Displacement => &[
+                ("cm3/rev", 1e-6 / (2.0 * PI)),
+                ("m3/rad", 1.0),
+                ("L/rev", 1e-3 / (2.0 * PI)),
+            ],
         }
     }
 
@@ -276,6 +305,35 @@ pub fn si_in(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tractor_units_parse_and_reject() {
+        let p = Path::new("m.toml");
+        let q = |s: &str| Quantity::Text(s.into());
+        let v = si_in(&q("30 km/h"), Kind::Speed, p, "k", 0.0, 100.0).unwrap();
+        assert!((v - 8.333_333_333).abs() < 1e-8);
+        let v = si_in(&q("8.5 t"), Kind::Mass, p, "k", 0.0, 1e5).unwrap();
+        assert_eq!(v, 8500.0);
+        let v = si_in(&q("45 cm³/rev"), Kind::Displacement, p, "k", 0.0, 1.0).unwrap();
+        assert!((v - 45e-6 / (2.0 * PI)).abs() < 1e-15);
+        let v = si_in(&q("120 kN/rad"), Kind::CorneringStiffness, p, "k", 0.0, 1e7).unwrap();
+        assert_eq!(v, 120e3);
+        let e = si_in(&q("30 bar"), Kind::Speed, p, "vehicle.speed", 0.0, 100.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.toml") && e.contains("vehicle.speed") && e.contains("km/h"),
+            "{e}"
+        );
+        let e = si_in(&Quantity::Number(3.0), Kind::Frequency, p, "f", 0.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing unit"), "{e}");
+        let e = si_in(&q("300 km/h"), Kind::Speed, p, "s", 0.0, 20.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("out of bounds"), "{e}");
+    }
 
     fn q(s: &str) -> Quantity {
         Quantity::Text(s.to_string())

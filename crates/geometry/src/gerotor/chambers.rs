@@ -26,10 +26,11 @@
 //! its stator.
 
 use super::manifest::GerotorManifest;
-use super::profile::{P2, polygon_area};
+use super::profile::P2;
 use super::slice::slice_at_z;
 use crate::error::GeometryError;
 use crate::mesh::Mesh;
+use crate::polygon::signed_area;
 use std::f64::consts::TAU;
 use std::path::Path;
 
@@ -191,20 +192,20 @@ impl GerotorSection {
         // gear body, not of a chamber.
         let rotor_holes: f64 = rotor_loops
             .iter()
-            .map(|l| polygon_area(l))
+            .map(|l| signed_area(l))
             .filter(|&a| a < 0.0)
             .map(f64::abs)
             .sum();
         let rotor_outline = rotor_loops
             .into_iter()
-            .max_by(|a, b| polygon_area(a).total_cmp(&polygon_area(b)))
+            .max_by(|a, b| signed_area(a).total_cmp(&signed_area(b)))
             .ok_or_else(|| {
                 invalid(
                     rotor_path,
                     format!("the mid plane z = {z_mid} does not cut the rotor"),
                 )
             })?;
-        if polygon_area(&rotor_outline) <= 0.0 {
+        if signed_area(&rotor_outline) <= 0.0 {
             return Err(invalid(
                 rotor_path,
                 "the rotor's outline is clockwise: its triangles face inwards; flip the normals"
@@ -218,7 +219,7 @@ impl GerotorSection {
         let mut cavity = None;
         let mut stator_holes = 0.0;
         for l in stator_loops {
-            let a = polygon_area(&l);
+            let a = signed_area(&l);
             if winding_contains(&l, [0.0, 0.0]) {
                 if a > 0.0 {
                     outside = Some(l);
@@ -312,9 +313,9 @@ impl GerotorSection {
             n,
             stator_cum: prefix_cross(&cavity),
             rotor_cum: prefix_cross(&rotor_outline),
-            rotor_area: polygon_area(&rotor_outline),
-            cavity_area: polygon_area(&cavity),
-            stator_outside_area: polygon_area(&outside),
+            rotor_area: signed_area(&rotor_outline),
+            cavity_area: signed_area(&cavity),
+            stator_outside_area: signed_area(&outside),
             stator: cavity,
             stator_lobe,
             rotor: rotor_outline,

@@ -15,16 +15,13 @@
 //! circles do not meet are skipped.
 
 use super::manifest::GerotorManifest;
-use super::profile::{P2, polygon_area};
+use super::profile::P2;
 use super::slice::slice_at_z;
 use crate::error::GeometryError;
 use crate::mesh::Mesh;
+use crate::polygon::{clip_convex, perimeter, signed_area};
 use std::f64::consts::TAU;
 use std::path::Path;
-
-fn cross(a: P2, b: P2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
 
 /// A polygon with its bounding circle and, when it does not surround the stator axis, the
 /// interval of polar angles it covers about that axis (a cheap test that rejects most
@@ -40,7 +37,7 @@ struct Shape {
 
 impl Shape {
     fn new(mut pts: Vec<P2>) -> Self {
-        if polygon_area(&pts) < 0.0 {
+        if signed_area(&pts) < 0.0 {
             pts.reverse();
         }
         let k = pts.len() as f64;
@@ -71,11 +68,7 @@ impl Shape {
     }
 
     fn is_convex(&self) -> bool {
-        let n = self.pts.len();
-        (0..n).all(|i| {
-            let (a, b, c) = (self.pts[i], self.pts[(i + 1) % n], self.pts[(i + 2) % n]);
-            cross([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]) >= -1e-18
-        })
+        crate::polygon::is_convex(&self.pts)
     }
 }
 
@@ -196,7 +189,7 @@ impl Commutation {
                 let subject: Vec<P2> = port.pts.iter().map(|&p| turn(p)).collect();
                 let clipped = clip_convex(&subject, &opening.pts);
                 if clipped.len() >= 3 {
-                    let a = polygon_area(&clipped);
+                    let a = signed_area(&clipped);
                     if a > 0.0 {
                         area += a;
                         perim += perimeter(&clipped);
@@ -226,64 +219,7 @@ impl Commutation {
     pub fn opening_areas(&self) -> Vec<f64> {
         self.openings
             .iter()
-            .map(|v| v.iter().map(|s| polygon_area(&s.pts)).sum())
+            .map(|v| v.iter().map(|s| signed_area(&s.pts)).sum())
             .collect()
-    }
-}
-
-/// Boundary length of a closed polygon.
-pub fn perimeter(p: &[P2]) -> f64 {
-    (0..p.len())
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            (b[0] - a[0]).hypot(b[1] - a[1])
-        })
-        .sum()
-}
-
-/// Sutherland–Hodgman: `subject` (any simple polygon) clipped by the convex, counter-clockwise
-/// polygon `clip`.
-pub fn clip_convex(subject: &[P2], clip: &[P2]) -> Vec<P2> {
-    let mut out: Vec<P2> = subject.to_vec();
-    let mut input: Vec<P2> = Vec::with_capacity(subject.len() + clip.len());
-    for i in 0..clip.len() {
-        if out.is_empty() {
-            break;
-        }
-        let (a, b) = (clip[i], clip[(i + 1) % clip.len()]);
-        let e = [b[0] - a[0], b[1] - a[1]];
-        let side = |p: P2| cross(e, [p[0] - a[0], p[1] - a[1]]);
-        if out.iter().all(|&p| side(p) >= 0.0) {
-            continue;
-        }
-        std::mem::swap(&mut input, &mut out);
-        out.clear();
-        for j in 0..input.len() {
-            let (p, q) = (input[j], input[(j + 1) % input.len()]);
-            let (sp, sq) = (side(p), side(q));
-            if sp >= 0.0 {
-                out.push(p);
-            }
-            if (sp >= 0.0) != (sq >= 0.0) {
-                let t = sp / (sp - sq);
-                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
-            }
-        }
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn square_overlap_is_exact() {
-        let a = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
-        let b = [[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]];
-        let c = clip_convex(&a, &b);
-        assert!((polygon_area(&c) - 1.0).abs() < 1e-12);
-        assert!((perimeter(&c) - 4.0).abs() < 1e-12);
-        assert!(clip_convex(&a, &[[5.0, 5.0], [6.0, 5.0], [6.0, 6.0]]).len() < 3);
     }
 }

@@ -22,6 +22,7 @@
 
 use super::params::GerotorParams;
 use crate::error::GeometryError;
+use crate::polygon::signed_area;
 use std::f64::consts::TAU;
 use std::path::Path;
 
@@ -374,15 +375,6 @@ impl ReferenceGerotor {
         // Disc of the bore minus the parts of the rollers inside it, by the polygon of a fine
         // outline (closed-form circle segments would do, the fine polygon is simpler).
         let pts = self.stator_outline(20_000, 2_000);
-        polygon_area(&pts)
+        signed_area(&pts)
     }
-}
-
-/// Shoelace area of a closed polygon (positive counter-clockwise).
-pub fn polygon_area(p: &[P2]) -> f64 {
-    let mut s = 0.0;
-    for i in 0..p.len() {
-        s += cross(p[i], p[(i + 1) % p.len()]);
-    }
-    0.5 * s
 }

@@ -319,8 +319,8 @@ pub fn topology(mesh: &Mesh) -> Topology {
 
 /// Chain directed boundary edges into loops.
 fn boundary_loops(mesh: &Mesh, edges: &[(u32, u32)]) -> Vec<BoundaryLoop> {
-    let mut by_start: super::fast_hash::FastMap<u32, Vec<usize>> = Default::default();
-    let mut by_end: super::fast_hash::FastMap<u32, Vec<usize>> = Default::default();
+    let mut by_start: crate::fast_hash::FastMap<u32, Vec<usize>> = Default::default();
+    let mut by_end: crate::fast_hash::FastMap<u32, Vec<usize>> = Default::default();
     for (i, e) in edges.iter().enumerate() {
         by_start.entry(e.0).or_default().push(i);
         by_end.entry(e.1).or_default().push(i);

@@ -28,8 +28,8 @@
 //! in the mesh on an opening's edge) or more than two (a non-manifold seam or duplicate)
 //! makes the outline ambiguous, and its location is reported.
 
-use super::fast_hash::{FastMap, edge_key};
 use super::vec3::{add, scale, sub};
+use crate::fast_hash::{FastMap, edge_key};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
 

@@ -16,7 +16,6 @@
 
 pub mod check;
 pub mod cylinder_fit;
-mod fast_hash;
 pub mod grid_tube;
 pub mod health;
 pub mod interface_outline;

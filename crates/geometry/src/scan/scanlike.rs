@@ -17,9 +17,9 @@
 //! 4. **Rigid motion.** [`RigidMotion::random`] gives a uniformly random rotation and a
 //!    translation of given length; apply the same one to the spool and the sleeve.
 
-use super::fast_hash::{FastMap, edge_key};
 use super::prng::SplitMix64;
 use super::vec3::{add, cross, dot, norm, normalize, scale, sub, triangle_cross};
+use crate::fast_hash::{FastMap, edge_key};
 use crate::mesh::Mesh;
 
 /// A hole to punch: every triangle whose centroid is within `radius` of `center` is removed.

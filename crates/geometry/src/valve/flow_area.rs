@@ -22,6 +22,7 @@
 //! ignored: the valve leaks nowhere here).
 
 use super::openings::Opening;
+use crate::polygon::{clip_convex, perimeter, signed_area};
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
 use i_overlay::float::single::SingleFloatOverlay;
@@ -76,47 +77,6 @@ impl Passage {
     }
 }
 
-/// True if the counter-clockwise polygon is convex (collinear runs allowed, within rounding).
-pub fn is_convex(p: &[[f64; 2]]) -> bool {
-    let n = p.len();
-    (0..n).all(|i| {
-        let (a, b, c) = (p[i], p[(i + 1) % n], p[(i + 2) % n]);
-        let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
-        let cross = u[0] * v[1] - u[1] * v[0];
-        cross >= -1e-9 * (u[0].hypot(u[1]) * v[0].hypot(v[1]))
-    })
-}
-
-/// Sutherland-Hodgman: `subject` clipped by the convex counter-clockwise polygon `clip`.
-/// Exact for a convex subject too, and several times faster than a general boolean.
-pub fn clip_convex(subject: &[[f64; 2]], clip: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut out: Vec<[f64; 2]> = subject.to_vec();
-    let mut input: Vec<[f64; 2]> = Vec::with_capacity(out.len() + clip.len());
-    let m = clip.len();
-    for i in 0..m {
-        if out.is_empty() {
-            break;
-        }
-        std::mem::swap(&mut out, &mut input);
-        out.clear();
-        let (a, b) = (clip[i], clip[(i + 1) % m]);
-        let side = |p: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-        let n = input.len();
-        for j in 0..n {
-            let (p, q) = (input[j], input[(j + 1) % n]);
-            let (sp, sq) = (side(p), side(q));
-            if sp >= 0.0 {
-                out.push(p);
-            }
-            if (sp >= 0.0) != (sq >= 0.0) {
-                let t = sp / (sp - sq);
-                out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
-            }
-        }
-    }
-    out
-}
-
 /// Overlap of two convex counter-clockwise polygons.
 pub fn overlap_convex(a: &[[f64; 2]], b: &[[f64; 2]]) -> Passage {
     let (subject, clip) = if a.len() >= b.len() { (a, b) } else { (b, a) };
@@ -125,8 +85,8 @@ pub fn overlap_convex(a: &[[f64; 2]], b: &[[f64; 2]]) -> Passage {
         return Passage::default();
     }
     Passage {
-        area: super::openings::signed_area(&p).abs(),
-        perimeter: super::openings::perimeter(&p),
+        area: signed_area(&p).abs(),
+        perimeter: perimeter(&p),
     }
 }
 
@@ -136,8 +96,8 @@ pub fn overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> Passage {
     let mut p = Passage::default();
     for shape in &shapes {
         for contour in shape {
-            p.area += super::openings::signed_area(contour);
-            p.perimeter += super::openings::perimeter(contour);
+            p.area += signed_area(contour);
+            p.perimeter += perimeter(contour);
         }
     }
     p.area = p.area.abs();
@@ -240,6 +200,7 @@ pub fn sweep(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::polygon::is_convex;
 
     fn square(x0: f64, z0: f64, s: f64) -> Vec<[f64; 2]> {
         vec![[x0, z0], [x0 + s, z0], [x0 + s, z0 + s], [x0, z0 + s]]

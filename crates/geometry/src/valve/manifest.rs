@@ -8,6 +8,8 @@
 //! origin = [0.0, 0.0, 0.0]
 //! direction = [0.0, 0.0, 1.0]
 //! reference = [1.0, 0.0, 0.0]      # optional: direction of θ = 0 (any, if omitted)
+//! # or, instead of the [axis] table, before the first table: axis = "fit" (the valve frame
+//! # is fitted from the meshes: see `table::flow_table`)
 //! [[port]]                         # one housing groove (band); repeat a name for a port with several
 //! name = "P"
 //! z_min = "28 mm"                  # axial band measured along the axis from origin
@@ -31,8 +33,16 @@ struct RawManifest {
     slice_depth: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     description: Option<String>,
-    axis: RawAxis,
+    axis: RawAxisDecl,
     port: Vec<RawPort>,
+}
+
+/// `[axis]` with origin and direction, or `axis = "fit"`.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(untagged)]
+enum RawAxisDecl {
+    Fit(String),
+    Declared(RawAxis),
 }
 
 #[derive(Debug, Deserialize, Serialize)]
@@ -71,6 +81,9 @@ pub struct Manifest {
     pub ports: Vec<PortBand>,
     /// Free text.
     pub description: String,
+    /// `axis = "fit"`: the axis is fitted from the meshes (origin, direction and reference
+    /// above are then the identity and unused).
+    pub fit_axis: bool,
 }
 
 /// Name of the tank (the spool bore).
@@ -134,12 +147,32 @@ impl Manifest {
                 "must be positive and small against the radius".into(),
             ));
         }
-        let direction = normalized(raw.axis.direction)
+        let (axis, fit_axis) = match raw.axis {
+            RawAxisDecl::Declared(a) => (a, false),
+            RawAxisDecl::Fit(w) if w == "fit" => (
+                RawAxis {
+                    origin: [0.0; 3],
+                    direction: [0.0, 0.0, 1.0],
+                    reference: Some([1.0, 0.0, 0.0]),
+                },
+                true,
+            ),
+            RawAxisDecl::Fit(w) => {
+                return Err(cfg(
+                    "axis",
+                    format!(
+                        "'{w}': write axis = \"fit\" (fit the axis from the meshes) or an [axis] \
+                         table with origin and direction"
+                    ),
+                ));
+            }
+        };
+        let direction = normalized(axis.direction)
             .ok_or_else(|| cfg("axis.direction", "must be a non-zero finite vector".into()))?;
-        if raw.axis.origin.iter().any(|c| !c.is_finite()) {
+        if axis.origin.iter().any(|c| !c.is_finite()) {
             return Err(cfg("axis.origin", "must be finite".into()));
         }
-        let reference = match raw.axis.reference {
+        let reference = match axis.reference {
             Some(r) => {
                 let along = dot(r, direction);
                 let perp = [
@@ -198,11 +231,12 @@ impl Manifest {
             unit,
             interface_radius,
             slice_depth,
-            origin: raw.axis.origin,
+            origin: axis.origin,
             direction,
             reference,
             ports,
             description: raw.description.unwrap_or_default(),
+            fit_axis,
         })
     }
 
@@ -225,10 +259,14 @@ impl Manifest {
             interface_radius: mm(self.interface_radius),
             slice_depth: Some(mm(self.slice_depth)),
             description: (!self.description.is_empty()).then(|| self.description.clone()),
-            axis: RawAxis {
-                origin: self.origin,
-                direction: self.direction,
-                reference: Some(self.reference),
+            axis: if self.fit_axis {
+                RawAxisDecl::Fit("fit".into())
+            } else {
+                RawAxisDecl::Declared(RawAxis {
+                    origin: self.origin,
+                    direction: self.direction,
+                    reference: Some(self.reference),
+                })
             },
             port: self
                 .ports

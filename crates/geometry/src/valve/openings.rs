@@ -10,6 +10,7 @@
 
 use crate::error::{GeometryError, Result};
 use crate::mesh::Mesh;
+use crate::polygon::{perimeter, signed_area};
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
@@ -62,28 +63,6 @@ impl Opening {
             (self.bbox[1] + self.bbox[3]) / 2.0,
         ]
     }
-}
-
-/// Shoelace area, positive counter-clockwise.
-pub fn signed_area(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    let mut s = 0.0;
-    for i in 0..n {
-        let (a, b) = (p[i], p[(i + 1) % n]);
-        s += a[0] * b[1] - b[0] * a[1];
-    }
-    s / 2.0
-}
-
-/// Length of a closed polygon.
-pub fn perimeter(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % n]);
-            ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
-        })
-        .sum()
 }
 
 /// Key of a crossing: the edge (lower, higher vertex index) and which root along it.

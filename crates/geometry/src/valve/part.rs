@@ -46,7 +46,7 @@ pub struct Part {
 
 /// Read a mesh file once: parse it and hash the same bytes (in parallel), so the table's
 /// metadata names exactly the content it was computed from.
-fn read_and_hash(path: &Path) -> Result<(Mesh, String)> {
+pub fn read_and_hash(path: &Path) -> Result<(Mesh, String)> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -81,6 +81,19 @@ impl Part {
         let (mut mesh, sha256) = read_and_hash(path)?;
         let to_frame = manifest.to_valve_frame();
         mesh.vertices.par_iter_mut().for_each(|v| *v = to_frame(*v));
+        Part::in_frame(path, role, mesh, sha256, manifest, warnings)
+    }
+
+    /// Check a part already moved into the valve frame (metres, axis = z) on its own:
+    /// round about the axis, in the declared unit, closed near the interface.
+    pub fn in_frame(
+        path: &Path,
+        role: Role,
+        mesh: Mesh,
+        sha256: String,
+        manifest: &Manifest,
+        warnings: &mut Vec<String>,
+    ) -> Result<Part> {
         let (lo, hi) = mesh
             .bounding_box()
             .ok_or_else(|| GeometryError::EmptyMesh { path: path.into() })?;
@@ -275,9 +288,69 @@ impl Part {
     }
 }
 
+/// Radii of the spool's outer surface and the sleeve's bore fitted from the meshes
+/// (`scan::fit_valve_frame`), metres, with the robust noise σ of each fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FittedRadii {
+    /// Spool outer radius.
+    pub spool: f64,
+    /// Sleeve bore radius.
+    pub bore: f64,
+    /// Noise σ of the spool fit.
+    pub sigma_spool: f64,
+    /// Noise σ of the bore fit.
+    pub sigma_bore: f64,
+}
+
 /// Spool and sleeve must not interpenetrate where they overlap axially, and the interface
-/// radius must lie between them within the slicing depth.
-pub fn check_pair(spool: &Part, sleeve: &Part, manifest: &Manifest) -> Result<()> {
+/// radius must lie between them within the slicing depth `depth`. With `fitted` radii (a
+/// scan), interpenetration means a fitted spool radius above the fitted bore radius by more
+/// than 3σ (σ of both fits combined); without them, the largest spool vertex radius and the
+/// smallest bore vertex radius are compared, which only a noise-free mesh passes.
+pub fn check_pair_with(
+    spool: &Part,
+    sleeve: &Part,
+    manifest: &Manifest,
+    fitted: Option<FittedRadii>,
+    depth: f64,
+) -> Result<()> {
+    let Some(f) = fitted else {
+        return check_pair_depth(spool, sleeve, manifest, depth);
+    };
+    overlap(spool, sleeve)?;
+    let r_i = manifest.interface_radius;
+    let margin = 3.0 * f.sigma_spool.hypot(f.sigma_bore) + 1e-6 * r_i;
+    if f.spool > f.bore + margin {
+        return Err(GeometryError::InvalidGeometry {
+            path: spool.path.clone(),
+            message: format!(
+                "spool and sleeve interpenetrate: the fitted spool radius {} exceeds the fitted \
+                 bore radius {} by more than 3σ ({}). Both parts must be exported in the same \
+                 frame, in the same unit, with the spool inside.",
+                mm(f.spool),
+                mm(f.bore),
+                mm(margin)
+            ),
+        });
+    }
+    if f.bore >= r_i + depth || f.spool <= r_i - depth {
+        return Err(GeometryError::InvalidGeometry {
+            path: sleeve.path.clone(),
+            message: format!(
+                "the interface radius {} of the manifest is not between the fitted spool radius \
+                 ({}) and the fitted sleeve bore ({}) within the slice depth {}: set \
+                 interface_radius to the sleeve bore",
+                mm(r_i),
+                mm(f.spool),
+                mm(f.bore),
+                mm(depth)
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn overlap(spool: &Part, sleeve: &Part) -> Result<(f64, f64)> {
     let (z0, z1) = (
         spool.z_range.0.max(sleeve.z_range.0),
         spool.z_range.1.min(sleeve.z_range.1),
@@ -295,6 +368,16 @@ pub fn check_pair(spool: &Part, sleeve: &Part, manifest: &Manifest) -> Result<()
             ),
         });
     }
+    Ok((z0, z1))
+}
+
+/// [`check_pair_with`] on vertex extremes, with the manifest's slice depth.
+pub fn check_pair(spool: &Part, sleeve: &Part, manifest: &Manifest) -> Result<()> {
+    check_pair_depth(spool, sleeve, manifest, manifest.slice_depth)
+}
+
+fn check_pair_depth(spool: &Part, sleeve: &Part, manifest: &Manifest, d: f64) -> Result<()> {
+    let (z0, z1) = overlap(spool, sleeve)?;
     let radius = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1]).sqrt();
     let far = spool
         .mesh
@@ -328,7 +411,6 @@ pub fn check_pair(spool: &Part, sleeve: &Part, manifest: &Manifest) -> Result<()
             ),
         });
     }
-    let d = manifest.slice_depth;
     if bore >= r_i + d || far.0 <= r_i - d {
         return Err(GeometryError::InvalidGeometry {
             path: manifest_path_hint(sleeve),

@@ -145,6 +145,7 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
         reference: [1.0, 0.0, 0.0],
         ports: p.ports.clone(),
         description: p.description.clone(),
+        fit_axis: false,
     };
     Ok(ReferenceValve {
         spool,

@@ -26,7 +26,6 @@ use crate::vehicle::load::{SupplyLines, TractorLoad};
 use crate::vehicle::ls_pump::LoadSensingPump;
 use crate::vehicle::priority_valve::PriorityValve;
 use crate::vehicle::single_track::SingleTrack;
-use crate::vehicle::units_ext::{ExtKind, si_ext};
 
 type Q = Option<Quantity>;
 
@@ -178,13 +177,13 @@ impl Reader<'_> {
         &self,
         q: &Q,
         default: &str,
-        kind: ExtKind,
+        kind: Kind,
         key: &str,
         lo: f64,
         hi: f64,
     ) -> Result<f64, SimError> {
         let d = Quantity::Text(default.to_string());
-        si_ext(q.as_ref().unwrap_or(&d), kind, self.file, key, lo, hi)
+        si_in(q.as_ref().unwrap_or(&d), kind, self.file, key, lo, hi)
     }
 }
 
@@ -200,7 +199,7 @@ impl TractorConfig {
             max_displacement: r.ext(
                 &p.max_displacement,
                 "45 cm³/rev",
-                ExtKind::Displacement,
+                Kind::Displacement,
                 "pump.max_displacement",
                 1e-7,
                 1e-4,
@@ -402,14 +401,7 @@ impl TractorConfig {
             1.5,
         )?;
         let vehicle = SingleTrack {
-            mass: r.ext(
-                &ve.mass,
-                "8500 kg",
-                ExtKind::Mass,
-                "vehicle.mass",
-                500.0,
-                50e3,
-            )?,
+            mass: r.ext(&ve.mass, "8500 kg", Kind::Mass, "vehicle.mass", 500.0, 50e3)?,
             yaw_inertia: r.std(
                 &ve.yaw_inertia,
                 "15000 kg·m²",
@@ -425,7 +417,7 @@ impl TractorConfig {
                 * r.ext(
                     &ve.front_cornering_stiffness,
                     "120 kN/rad",
-                    ExtKind::CorneringStiffness,
+                    Kind::CorneringStiffness,
                     "vehicle.front_cornering_stiffness",
                     1e3,
                     1e7,
@@ -434,7 +426,7 @@ impl TractorConfig {
                 * r.ext(
                     &ve.rear_cornering_stiffness,
                     "160 kN/rad",
-                    ExtKind::CorneringStiffness,
+                    Kind::CorneringStiffness,
                     "vehicle.rear_cornering_stiffness",
                     1e3,
                     1e7,

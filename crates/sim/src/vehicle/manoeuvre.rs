@@ -39,7 +39,6 @@ use serde::Deserialize;
 use crate::error::SimError;
 use crate::model::read_toml;
 use crate::units::{Kind, Quantity, si_in};
-use crate::vehicle::units_ext::{ExtKind, si_ext};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -213,7 +212,7 @@ impl Manoeuvre {
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let raw: RawManoeuvre = read_toml(path)?;
         let f = path;
-        let speed = si_ext(&raw.speed, ExtKind::Speed, f, "speed", 0.5, 20.0)?;
+        let speed = si_in(&raw.speed, Kind::Speed, f, "speed", 0.5, 20.0)?;
         let duration = si_in(&raw.duration, Kind::Time, f, "duration", 1e-3, 3600.0)?;
         let engine_speed = match &raw.engine_speed {
             Some(q) => si_in(
@@ -248,15 +247,7 @@ impl Manoeuvre {
                     0.0,
                     10.0 * TAU,
                 )?,
-                omega: TAU
-                    * si_ext(
-                        frequency,
-                        ExtKind::Frequency,
-                        f,
-                        "wheel.frequency",
-                        1e-4,
-                        50.0,
-                    )?,
+                omega: TAU * si_in(frequency, Kind::Frequency, f, "wheel.frequency", 1e-4, 50.0)?,
                 phase: angle(phase, "wheel.phase")?,
                 offset: angle(offset, "wheel.offset")?,
                 fade_in: match fade_in {

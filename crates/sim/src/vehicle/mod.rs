@@ -15,4 +15,3 @@ pub mod ls_pump;
 pub mod manoeuvre;
 pub mod priority_valve;
 pub mod single_track;
-pub mod units_ext;

@@ -1,5 +1,6 @@
-//! A multiplicative hasher for integer keys (edge and vertex ids): the scan passes hash tens
-//! of millions of edges, and SipHash is several times slower for such keys.
+//! A multiplicative hasher for integer keys (vertex bit patterns, edge and vertex ids): mesh
+//! reading and the scan passes hash tens of millions of keys, and SipHash is several times
+//! slower for such keys.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
