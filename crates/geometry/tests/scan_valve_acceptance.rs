@@ -4,9 +4,8 @@
 //! 10 µm of the truth, and after the frame and the snapping every opening of both parts
 //! larger than 1 mm² is found at its place with its clean area within 2%.
 //!
-//! The flow table itself (`valve::flow_table`) is not run on the scan here: see the report
-//! in docs/scan.md §6 for the two changes it still needs (a noise-tolerant interpenetration
-//! check, and calling the fit and the snapping itself).
+//! The flow table computed on a scan (`valve::flow_table` with `axis = "fit"`) is tested in
+//! `scan_valve_table.rs`.
 
 use hydrosteer_geometry::Mesh;
 use hydrosteer_geometry::scan::cylinder_fit::{axis_angle_deg, distance_to_axis};
