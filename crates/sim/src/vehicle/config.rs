@@ -173,18 +173,6 @@ impl Reader<'_> {
         let d = Quantity::Text(default.to_string());
         si_in(q.as_ref().unwrap_or(&d), kind, self.file, key, lo, hi)
     }
-    fn ext(
-        &self,
-        q: &Q,
-        default: &str,
-        kind: Kind,
-        key: &str,
-        lo: f64,
-        hi: f64,
-    ) -> Result<f64, SimError> {
-        let d = Quantity::Text(default.to_string());
-        si_in(q.as_ref().unwrap_or(&d), kind, self.file, key, lo, hi)
-    }
 }
 
 impl TractorConfig {
@@ -196,7 +184,7 @@ impl TractorConfig {
         let p = &raw.pump;
         let pump = LoadSensingPump {
             // 45 cm³/rev: a tractor's steering/auxiliary LS pump (estimate).
-            max_displacement: r.ext(
+            max_displacement: r.std(
                 &p.max_displacement,
                 "45 cm³/rev",
                 Kind::Displacement,
@@ -401,7 +389,7 @@ impl TractorConfig {
             1.5,
         )?;
         let vehicle = SingleTrack {
-            mass: r.ext(&ve.mass, "8500 kg", Kind::Mass, "vehicle.mass", 500.0, 50e3)?,
+            mass: r.std(&ve.mass, "8500 kg", Kind::Mass, "vehicle.mass", 500.0, 50e3)?,
             yaw_inertia: r.std(
                 &ve.yaw_inertia,
                 "15000 kg·m²",
@@ -414,7 +402,7 @@ impl TractorConfig {
             lr: wheelbase * share,
             // physics.md: 80–160 kN/rad per front tyre; the axle has two.
             cf: 2.0
-                * r.ext(
+                * r.std(
                     &ve.front_cornering_stiffness,
                     "120 kN/rad",
                     Kind::CorneringStiffness,
@@ -423,7 +411,7 @@ impl TractorConfig {
                     1e7,
                 )?,
             cr: 2.0
-                * r.ext(
+                * r.std(
                     &ve.rear_cornering_stiffness,
                     "160 kN/rad",
                     Kind::CorneringStiffness,
