@@ -7,12 +7,14 @@
 //! The flow table computed on a scan (`valve::flow_table` with `axis = "fit"`) is tested in
 //! `scan_valve_table.rs`.
 
+mod scan_common;
+
 use hydrosteer_geometry::Mesh;
 use hydrosteer_geometry::scan::cylinder_fit::{axis_angle_deg, distance_to_axis};
 use hydrosteer_geometry::scan::interface_outline::max_sagitta;
 use hydrosteer_geometry::scan::{
-    FrameHint, PunchedHole, RigidMotion, ScanLikeOptions, fit_valve_frame, interface_outline,
-    scan_like, snapped_pair_in_frame,
+    FrameHint, ScanLikeOptions, fit_valve_frame, interface_outline, scan_like,
+    snapped_pair_in_frame,
 };
 use hydrosteer_geometry::valve::{self, SynthOptions, ValveParams};
 use std::path::Path;
@@ -66,17 +68,8 @@ fn scan_like_reference_valve_is_fitted_and_its_openings_kept() {
     let clean = valve::reference_valve(&params, &SynthOptions::default()).unwrap();
     let m = &clean.manifest;
     // Holes on the sleeve's outside and at the spool's bore end, away from every opening.
-    let holes = vec![
-        PunchedHole {
-            center: [0.0, 22.5, 3.0],
-            radius: 0.5,
-        },
-        PunchedHole {
-            center: [-22.5, 0.0, 55.0],
-            radius: 0.4,
-        },
-    ];
-    let motion = RigidMotion::random(31, 40.0);
+    let holes = scan_common::holes_away_from_openings();
+    let motion = scan_common::scan_motion();
     // The CAD meshes' long strips are kept (no refinement: midpoint refinement of slivers
     // multiplies them); every vertex gets the noise.
     let scan = |mesh, seed| {

@@ -5,6 +5,8 @@
 //! clean area exceeds 1 mm², first and last open angles within 0.1°, and a fitted axis within
 //! 0.05° and 10 µm of the truth. A hole through an opening's edge is an error naming θ and z.
 
+mod scan_common;
+
 use hydrosteer_geometry::Mesh;
 use hydrosteer_geometry::mesh::write_stl;
 use hydrosteer_geometry::scan::cylinder_fit::{axis_angle_deg, distance_to_axis};
@@ -96,17 +98,8 @@ fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
     let t0 = table(&clean_paths).unwrap();
 
     // Holes on the sleeve's outside and at the spool's bore end, away from every opening.
-    let holes = [
-        PunchedHole {
-            center: [0.0, 22.5, 3.0],
-            radius: 0.5,
-        },
-        PunchedHole {
-            center: [-22.5, 0.0, 55.0],
-            radius: 0.4,
-        },
-    ];
-    let motion = RigidMotion::random(31, 40.0);
+    let holes = scan_common::holes_away_from_openings();
+    let motion = scan_common::scan_motion();
     // The CAD strips are kept (max_edge 1 m): a few ten thousand triangles per part.
     let spool = scanned_with(&clean.spool, &holes, 1e3, 1, &motion, sigma);
     let sleeve = scanned_with(&clean.sleeve, &holes, 1e3, 2, &motion, sigma);

@@ -100,7 +100,7 @@ type Sliced = (Vec<super::openings::Opening>, usize);
 #[allow(clippy::too_many_arguments)]
 fn fitted_pair(
     frame: &FittedFrame,
-    paths: [&Path; 3],
+    paths: [&Path; 2],
     raw: [&Mesh; 2],
     sha: [String; 2],
     manifest: &Manifest,
@@ -110,7 +110,7 @@ fn fitted_pair(
     warnings: &mut Vec<String>,
 ) -> std::result::Result<(Part, Part, Sliced, FrameReport), Sense> {
     let unit = manifest.unit.metres;
-    let [spool_path, sleeve_path, manifest_path] = paths;
+    let [spool_path, sleeve_path] = paths;
     let flipped = {
         let (mut fs, mut fb) = (frame.spool, frame.sleeve);
         fs.axis_dir = fs.axis_dir.map(|c| -c);
@@ -164,7 +164,6 @@ fn fitted_pair(
     if tie {
         return Err(Sense::Tie);
     }
-    let _ = manifest_path;
     let spool = Part::in_frame(
         spool_path,
         Role::Spool,
@@ -443,7 +442,7 @@ fn flow_table_sensed(
         Some(frame) if manifest.fit_axis => {
             let (spool, sleeve, sliced, report) = fitted_pair(
                 &frame,
-                [spool_path, sleeve_path, manifest_path],
+                [spool_path, sleeve_path],
                 [&spool_raw, &sleeve_raw],
                 [spool_sha, sleeve_sha],
                 &manifest,
