@@ -4,7 +4,9 @@
 
 pub mod calibration;
 pub mod components;
+pub mod effects;
 pub mod error;
+pub mod measurement;
 pub mod model;
 pub mod orbit_table;
 pub mod output;
@@ -14,6 +16,7 @@ pub mod reference_solver;
 pub mod rig;
 pub mod solver;
 pub mod staleness;
+pub mod study;
 pub mod synthetic;
 pub mod system;
 pub mod table;

@@ -245,6 +245,8 @@ pub struct Model {
     pub driver: SteeringWheelActuator,
     /// Tank.
     pub tank: Tank,
+    /// Switched-on candidate effects (none by default; see [`crate::effects`]).
+    pub effects: crate::effects::Effects,
     /// Warnings met while loading (e.g. tables without metadata).
     pub warnings: Vec<String>,
 }
@@ -635,6 +637,7 @@ impl Model {
             supply,
             driver,
             tank,
+            effects: crate::effects::Effects::default(),
             warnings,
         })
     }

@@ -12,6 +12,7 @@ use num_dual::{Dual64, DualSVec64, DualStruct};
 
 use crate::components::pressure_valve::PressureValve;
 use crate::components::rotary_valve::RotaryValve;
+use crate::effects::{EffectInputs, EffectOutputs};
 use crate::model::{Model, NODES, TANK, node_index};
 use crate::profile::Profile;
 use crate::real::{Real, c};
@@ -203,17 +204,33 @@ impl System {
         let t_ss = m.spool_sleeve_friction.torque(rate);
         let t_col = m.column_friction.torque(w_c);
         let t_slv = m.sleeve_friction.torque(w_s);
-        let phi = m.cardan.gear_angle(th_s);
+
+        let mut p = [c::<T>(0.0); TANK + 1];
+        p[..TANK].copy_from_slice(&x[idx::PRESSURES..idx::PRESSURES + TANK]);
+        p[TANK] = c(m.tank.pressure);
+        let mut fx = EffectOutputs::default();
+        if !m.effects.is_empty() {
+            let inputs = EffectInputs {
+                t,
+                delta,
+                rate,
+                column_speed: w_c,
+                sleeve_angle: th_s,
+                sleeve_speed: w_s,
+                p: &p,
+                model: m,
+            };
+            m.effects.apply(&inputs, &mut fx);
+        }
+
+        let phi = m.cardan.gear_angle(th_s - fx.cardan_lag);
         let ratio = m.cardan.ratio(phi);
         let w_gear = w_s / ratio;
         let phi_tab = phi * self.gear_sign;
         let w_tab = w_gear * self.gear_sign;
 
         // hydraulics
-        let mut p = [c::<T>(0.0); TANK + 1];
-        p[..TANK].copy_from_slice(&x[idx::PRESSURES..idx::PRESSURES + TANK]);
-        p[TANK] = c(m.tank.pressure);
-        let mut q = [c::<T>(0.0); TANK + 1];
+        let mut q = fx.flow_into;
         self.valve.add_flows(&m.orifice, delta, &p, &mut q);
         let (n_p, n_ls, n_lg, n_rg, n_l, n_r, n_lg2, n_rg2) = (0, 1, 2, 3, 4, 5, 6, 7);
         let (into_p, spill) = m.supply.flows(p[n_p], p[n_ls], m.tank.pressure);
@@ -274,16 +291,18 @@ impl System {
         let t_orbit_sleeve = t_gear * self.gear_sign / ratio;
 
         dx[idx::COLUMN_ANGLE] = w_c;
-        dx[idx::COLUMN_SPEED] = m
-            .column
-            .acceleration(t_drv - t_spring - t_pin - t_ss - t_col);
+        dx[idx::COLUMN_SPEED] = m.column.acceleration(
+            t_drv - t_spring - t_pin - t_ss - t_col - fx.spool_sleeve_torque - fx.column_torque,
+        );
         dx[idx::PID_INTEGRAL] = -th_c + cmd.0;
         dx[idx::SLEEVE_ANGLE] = w_s;
-        dx[idx::SLEEVE_SPEED] = m
-            .sleeve
-            .acceleration(t_spring + t_pin + t_ss - t_slv + t_orbit_sleeve);
+        dx[idx::SLEEVE_SPEED] = m.sleeve.acceleration(
+            t_spring + t_pin + t_ss + fx.spool_sleeve_torque - t_slv - fx.sleeve_torque
+                + t_orbit_sleeve,
+        );
         for k in 0..TANK {
-            dx[idx::PRESSURES + k] = m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]);
+            dx[idx::PRESSURES + k] =
+                m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]) * fx.pressure_rate_scale[k];
         }
         dx[self.q_tank] = q[TANK];
         dx[self.q_chamber_compression] = compression;

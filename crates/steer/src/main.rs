@@ -7,7 +7,13 @@
 //! ```
 
 mod cmd_calibrate;
+mod cmd_compare;
+mod cmd_compare_designs;
+mod cmd_diagnose;
+mod cmd_fit;
 mod cmd_rig;
+mod cmd_run;
+mod cmd_sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -55,6 +61,18 @@ enum Command {
         #[arg(long)]
         update_model: bool,
     },
+    /// Run a manoeuvre on the tractor: time series, summary, plots.
+    Run(cmd_run::Args),
+    /// Run a sweep of design variants in parallel, with a result cache.
+    Sweep(cmd_sweep::Args),
+    /// Two models or geometries on the same manoeuvres, side by side.
+    CompareDesigns(cmd_compare_designs::Args),
+    /// Run a measurement campaign through the model and report where it departs.
+    Compare(cmd_compare::Args),
+    /// Rank candidate effects by how much of the residual each explains.
+    Diagnose(cmd_diagnose::Args),
+    /// Fit chosen effects with the baseline's free parameters; write the updated model.
+    Fit(cmd_fit::Args),
     /// Write analytic stand-in valve and orbit tables (not geometry results).
     SynthTables {
         /// Output folder.
@@ -84,6 +102,12 @@ fn main() -> ExitCode {
             jobs,
             update_model,
         } => pool(jobs).and_then(|_| cmd_calibrate::run(&run, &out, &relief, update_model)),
+        Command::Run(args) => cmd_run::run(args),
+        Command::Sweep(args) => cmd_sweep::run(args),
+        Command::CompareDesigns(args) => cmd_compare_designs::run(args),
+        Command::Compare(args) => cmd_compare::run(args),
+        Command::Diagnose(args) => cmd_diagnose::run(args),
+        Command::Fit(args) => cmd_fit::run(args),
         Command::SynthTables { out } => {
             hydrosteer_sim::synthetic::write_all(&out).map_err(|e| e.to_string())
         }

@@ -1,0 +1,1 @@
+//! Model against measurement (issue 8): campaigns, comparison, diagnosis, fitting.

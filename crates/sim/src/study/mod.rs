@@ -1,0 +1,1 @@
+//! Design studies (issue 7): sweeps, the result cache, shards, design comparison.
