@@ -17,6 +17,7 @@ pub mod mesh;
 pub mod output;
 pub mod polygon;
 pub mod scan;
+pub mod units;
 pub mod valve;
 
 pub use error::GeometryError;
