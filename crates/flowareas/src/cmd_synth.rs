@@ -43,6 +43,7 @@ pub fn run(a: &SynthArgs) -> Result<(), String> {
         chord_error,
         min_triangles: a.min_triangles,
         write_obj: !a.no_obj,
+        rim_spacing: None,
     };
     let v = valve::reference_valve(&params, &opts)
         .map_err(|e| format!("{}: {e}", a.params.display()))?;

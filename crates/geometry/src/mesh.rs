@@ -11,8 +11,9 @@
 //! syntax error names its line. Writing binary STL uses `stl_io`; OBJ reading uses `tobj`.
 
 use crate::error::{GeometryError, Result};
-use crate::fast_hash::FastMap;
+use crate::fast_hash::{CornerKey, CornerMap};
 use crate::output::write_atomic;
+use rayon::prelude::*;
 use std::path::Path;
 
 /// An indexed triangle mesh, coordinates in the unit of the file it came from.
@@ -182,25 +183,30 @@ fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     if announced == 0 {
         return Err(GeometryError::EmptyMesh { path: path.into() });
     }
-    let mut soup: Vec<[f32; 3]> = Vec::with_capacity(3 * announced as usize);
-    for (t, rec) in bytes[84..expected as usize].chunks_exact(50).enumerate() {
-        for k in 0..3 {
-            let mut v = [0f32; 3];
-            for (j, c) in v.iter_mut().enumerate() {
-                let o = 12 + 12 * k + 4 * j;
-                *c = f32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]);
-                if !c.is_finite() {
-                    return Err(GeometryError::NonFinite {
-                        path: path.into(),
-                        triangle: t,
-                        value: c.to_string(),
-                    });
-                }
-            }
-            soup.push(v);
-        }
+    // Corners are decoded where the merge needs them rather than into a soup first (190 MB
+    // on 5 M triangles); the first non-finite one is found in parallel beforehand.
+    let records = &bytes[84..expected as usize];
+    let corner = |i: usize| -> [f32; 3] {
+        let o = 50 * (i / 3) + 12 + 12 * (i % 3);
+        std::array::from_fn(|j| {
+            let p = o + 4 * j;
+            f32::from_le_bytes([records[p], records[p + 1], records[p + 2], records[p + 3]])
+        })
+    };
+    let corners = 3 * announced as usize;
+    if let Some(i) = (0..corners)
+        .into_par_iter()
+        .position_first(|i| corner(i).iter().any(|c| !c.is_finite()))
+    {
+        let bad = corner(i);
+        let bad = bad.iter().find(|c| !c.is_finite()).expect("non-finite");
+        return Err(GeometryError::NonFinite {
+            path: path.into(),
+            triangle: i / 3,
+            value: bad.to_string(),
+        });
     }
-    Ok(index_soup(&soup))
+    Ok(index_corners(corners, corner))
 }
 
 fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
@@ -314,21 +320,34 @@ fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     Ok(index_soup(&soup))
 }
 
-/// Merge bit-identical vertices of a triangle soup (three entries a triangle).
+/// Merge bit-identical corners (−0.0 = 0.0) of a triangle soup (three entries a triangle)
+/// into shared vertices, numbered in order of first appearance. One pass with a fast
+/// integer hash map: a hash-sharded parallel version (64 shards, a map each) took twice the
+/// CPU time on 5 M triangles and was no faster in wall time on the shared 2-core machine,
+/// so the serial pass stays.
 fn index_soup(soup: &[[f32; 3]]) -> Mesh {
-    // Vertex merging of a million triangles spends most of its time hashing: a fast hasher.
-    let mut map: FastMap<[u32; 3], u32> =
-        FastMap::with_capacity_and_hasher(soup.len() / 2, Default::default());
-    let mut vertices = Vec::with_capacity(soup.len() / 2);
-    let mut triangles = Vec::with_capacity(soup.len() / 3);
+    index_corners(soup.len(), |i| soup[i])
+}
+
+/// [`index_soup`] of the `n` corners `corner(0..n)`.
+fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> Mesh {
+    // Vertex merging of a million triangles spends most of its time in the map: a fast
+    // hasher, and a map no larger than needed. A closed mesh has about half as many vertices as triangles, one per six corners: room
+    // for a little more. A soup with fewer shared corners grows the map as it goes; sizing
+    // for the worst case (every corner new) cost 270 MB and more cache misses on 5 M
+    // triangles.
+    let mut map: CornerMap<u32> = CornerMap::with_capacity_and_hasher(n / 5, Default::default());
+    let mut vertices = Vec::with_capacity(n / 5);
+    let mut triangles = Vec::with_capacity(n / 3);
     let mut tri = [0u32; 3];
-    for (i, v) in soup.iter().enumerate() {
+    for i in 0..n {
+        let v = corner(i);
         // -0.0 and 0.0 are the same point.
-        let key = [
+        let key = CornerKey([
             (v[0] + 0.0).to_bits(),
             (v[1] + 0.0).to_bits(),
             (v[2] + 0.0).to_bits(),
-        ];
+        ]);
         let idx = *map.entry(key).or_insert_with(|| {
             vertices.push([v[0] as f64, v[1] as f64, v[2] as f64]);
             (vertices.len() - 1) as u32

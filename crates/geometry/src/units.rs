@@ -122,9 +122,12 @@ pub fn parse_value(text: &str, dim: Dimension) -> Result<f64, String> {
         .map(|(i, _)| i)
         .unwrap_or(t.len());
     let (num, unit) = (t[..split].trim(), t[split..].trim());
-    let value: f64 = num
-        .parse()
-        .map_err(|_| format!("'{t}' is not a number and a unit: write e.g. {}", dim.example()))?;
+    let value: f64 = num.parse().map_err(|_| {
+        format!(
+            "'{t}' is not a number and a unit: write e.g. {}",
+            dim.example()
+        )
+    })?;
     if !value.is_finite() {
         return Err(format!("'{t}' is not a finite number"));
     }

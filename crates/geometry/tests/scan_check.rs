@@ -144,3 +144,48 @@ fn duplicate_on_an_opening_edge_is_an_error_and_on_the_bore_a_warning() {
         "{p:?} vs θ {theta}"
     );
 }
+
+/// A degenerate triangle and a non-manifold fin on the bore, away from every opening: the
+/// part stays usable and each defect is a warning located where it was put.
+#[test]
+fn degenerate_and_non_manifold_triangles_off_the_openings_are_located_warnings() {
+    let clean = refine(&valve_like_pair(1, 1).1.mesh(), 0.4);
+    let (_, bore) = wall_and_bore_triangles(&clean);
+    let h = FrameHint {
+        axis_dir: Some([0.0, 0.0, 1.0]),
+        origin: Some([0.0; 3]),
+        x_dir: Some([1.0, 0.0, 0.0]),
+        ..FrameHint::default()
+    };
+    let mut m = clean.clone();
+    let t = m.triangles[bore];
+    let c = clean.corners(bore);
+    m.triangles.push([t[0], t[0], t[1]]);
+    // A fin: a third triangle on the edge t0-t1, reaching into the bore (the slicing
+    // cylinder lies in the wall, so the fin's open edges do not cross it).
+    let mid = [(c[0][0] + c[1][0]) / 2.0, (c[0][1] + c[1][1]) / 2.0];
+    m.vertices
+        .push([mid[0] * 0.98, mid[1] * 0.98, (c[0][2] + c[1][2]) / 2.0]);
+    m.triangles
+        .push([t[1], t[0], (m.vertices.len() - 1) as u32]);
+    let r = check_part(Path::new("sleeve.stl"), &m, Role::Sleeve, &h, "mm");
+    assert!(r.errors.is_empty(), "{:?}", r.errors);
+    let theta = c[0][1].atan2(c[0][0]).to_degrees();
+    for kind in ["degenerate triangle", "non-manifold edge"] {
+        assert!(
+            r.warnings.iter().any(|w| w.contains(kind)),
+            "{kind}: {:?}",
+            r.warnings
+        );
+        let p = r
+            .places
+            .iter()
+            .find(|p| p.what.starts_with(kind))
+            .unwrap_or_else(|| panic!("{kind} not located"));
+        assert!(
+            (p.theta_deg - theta).abs() < 1.0 && (p.z - c[0][2]).abs() < 0.6,
+            "{kind} at {p:?}, put at θ {theta}, z {}",
+            c[0][2]
+        );
+    }
+}

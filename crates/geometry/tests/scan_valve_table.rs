@@ -15,9 +15,23 @@ use hydrosteer_geometry::valve::{self, FlowTable, SweepOptions, SynthOptions, Va
 use std::path::{Path, PathBuf};
 
 fn reference() -> valve::synth::ReferenceValve {
+    reference_with(SynthOptions::default())
+}
+
+/// The reference valve with every opening rim sampled at most every 0.1 mm, as a scan of a
+/// ~0.1 mm point spacing samples it (the CAD export has only the corners on the grooves'
+/// and slots' axial sides; holes and circumferential sides are already denser).
+fn reference_dense_rims() -> valve::synth::ReferenceValve {
+    reference_with(SynthOptions {
+        rim_spacing: Some(0.05e-3),
+        ..SynthOptions::default()
+    })
+}
+
+fn reference_with(opts: SynthOptions) -> valve::synth::ReferenceValve {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes/reference_valve.toml");
     let params = ValveParams::read(&p).unwrap();
-    valve::reference_valve(&params, &SynthOptions::default()).unwrap()
+    valve::reference_valve(&params, &opts).unwrap()
 }
 
 /// Write the pair and a manifest into `dir`; returns the three paths.
@@ -83,7 +97,7 @@ fn scanned_with(
 /// Worst relative area error (clean area > 1 mm²) and timing shift of each connection, for
 /// the scan-like reference valve with noise `sigma` (mm); asserts the axis tolerance.
 fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
-    let clean = reference();
+    let clean = reference_dense_rims();
     let dir = tempfile::tempdir().unwrap();
     let clean_dir = dir.path().join("clean");
     let scan_dir = dir.path().join("scan");
@@ -126,6 +140,11 @@ fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
         f.noise_sigma * 1e3,
         t1.frame.slice_depth_mm
     );
+    println!(
+        "openings {:?}; outline fit {:?}",
+        t1.summary, t1.frame.outline_fit
+    );
+    println!("clean openings {:?}", t0.summary);
     assert!(angle < 0.05, "axis angle error {angle}°");
     assert!(offset < 0.010, "axis offset {offset} mm");
 
@@ -169,14 +188,35 @@ fn assert_acceptance(errors: &[(String, f64, f64)]) {
     }
 }
 
-/// The acceptance at σ = 20 µm. It does not hold yet: the in-plane noise of the
-/// opening edges (snapping removes only the radial part) opens overlaps early, by up to
-/// 0.2° (LS-T), and gives 3.8% on LG-L where its clean area is 1.04 mm². Run with
-/// `--ignored` to see the figures.
+/// The acceptance at σ = 20 µm (rims sampled every 0.05 mm at most, outlines
+/// denoised by their fitted lines and arcs: docs/scan.md §2).
 #[test]
-#[ignore = "fails at 20 µm: 3.8% on LG-L near 1 mm², timing up to 0.2° (docs/scan.md §6)"]
 fn scan_like_reference_valve_gives_the_clean_table_at_20_um() {
     assert_acceptance(&scan_table_errors(0.020));
+}
+
+/// The figures of docs/scan.md (error against noise, 0 to 30 µm): five scans, about half a
+/// minute, so not in the default run (`--ignored`). The worst area error must grow with the
+/// noise and stay within the acceptance up to 20 µm.
+#[test]
+#[ignore = "long (five scans): the noise table of docs/scan.md"]
+fn error_against_noise_from_0_to_30_um() {
+    let mut rows = Vec::new();
+    for sigma_um in [0.0, 5.0, 10.0, 20.0, 30.0] {
+        let e = scan_table_errors(sigma_um * 1e-3);
+        let worst = e.iter().map(|x| x.1).fold(0.0, f64::max);
+        let shift = e.iter().map(|x| x.2).fold(0.0, f64::max);
+        rows.push((sigma_um, worst, shift));
+    }
+    println!("| σ (µm) | worst area error (clean > 1 mm²) | largest timing shift |");
+    for (s, w, t) in &rows {
+        println!("| {s} | {:.3} % | {t:.2}° |", 100.0 * w);
+    }
+    assert!(rows[0].1 < 1e-3, "noise-free scan: {}", rows[0].1);
+    for w in rows.windows(2) {
+        assert!(w[1].1 > w[0].1, "{rows:?}");
+    }
+    assert!(rows[3].1 < 0.02 && rows[3].2 < 0.1 + 1e-9, "{rows:?}");
 }
 
 /// The same acceptance at σ = 5 µm, and the error falls with the noise.
@@ -231,4 +271,62 @@ fn a_hole_through_an_opening_edge_is_an_error_naming_its_place() {
     assert!(e.contains("θ =") && e.contains("z ="), "{e}");
     assert!(e.contains("Repair the mesh there"), "{e}");
     assert!(e.contains("sleeve"), "{e}");
+}
+
+/// The angular zero from a stated feature: the spool turned by 1.3° in its file (as a scan
+/// of the spool alone would be) and the manifest saying "P-LG opens at −2.5°" give the
+/// clean table again; without the feature the table is 1.3° off.
+#[test]
+fn the_angular_zero_from_a_stated_feature_undoes_a_turned_spool() {
+    let clean = reference();
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("clean"), dir.path().join("turned"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    let t0 = table(&write_pair(
+        &a,
+        &clean.spool,
+        &clean.sleeve,
+        &clean.manifest.to_toml(),
+    ))
+    .unwrap();
+    let mut spool = clean.spool.clone();
+    let (c, s) = (1.3f64.to_radians().cos(), 1.3f64.to_radians().sin());
+    spool.transform(|v| [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]);
+    let mut m = clean.manifest.clone();
+    let plain = table(&write_pair(&b, &spool, &clean.sleeve, &m.to_toml())).unwrap();
+    m.zero = Some(valve::manifest::FeatureZero {
+        connection: "P-LG".into(),
+        edge: (-2.5f64).to_radians(),
+    });
+    let text = m.to_toml();
+    assert!(text.contains("zero") && text.contains("P-LG"), "{text}");
+    let t1 = table(&write_pair(&b, &spool, &clean.sleeve, &text)).unwrap();
+    let z = t1.frame.zero.clone().expect("zero report");
+    println!("{z:?}");
+    // Turned by +1.3°, the spool meets P earlier: table angle = meshed angle + 1.3°.
+    assert!((z.shift_deg + 1.3).abs() < 1e-3, "{z:?}");
+    let worst = |t: &FlowTable| {
+        let mut w: f64 = 0.0;
+        for (r0, r1) in t0.rows.iter().zip(&t.rows) {
+            for (p0, p1) in r0.iter().zip(r1) {
+                w = w.max((p0.area - p1.area).abs() * 1e6);
+            }
+        }
+        w
+    };
+    // The clean mesh's P-LG edge lies 0.0005° from the nominal −2.5° (facets), which moves
+    // the steepest areas by ~0.002 mm².
+    assert!(
+        worst(&t1) < 0.01,
+        "with the feature zero: {} mm²",
+        worst(&t1)
+    );
+    assert!(worst(&plain) > 1.0, "without: {} mm²", worst(&plain));
+    // A connection the valve does not have is an error naming the field.
+    let bad = text.replace("connection = \"P-LG\"", "connection = \"P-X\"");
+    let e = table(&write_pair(&b, &spool, &clean.sleeve, &bad))
+        .expect_err("unknown connection")
+        .to_string();
+    assert!(e.contains("zero.connection"), "{e}");
 }

@@ -25,6 +25,7 @@ fn parts(chord: f64, spool_cut: Footprint) -> (Vec<SpoolOpening>, Vec<SleeveOpen
         r_ref: R,
         chord_error: chord,
         min_meridians: 0,
+        rim_spacing: 0.0,
     };
     let sleeve = tube_mesh(
         &spec(R, 22.5e-3),

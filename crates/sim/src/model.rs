@@ -69,6 +69,8 @@ struct RawModel {
     supply: RawSupply,
     driver: RawDriver,
     tank: RawTank,
+    /// `[effects.<name>]` tables (crate::effects); absent = the baseline.
+    effects: Option<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -616,6 +618,10 @@ impl Model {
                 10e5,
             )?,
         };
+        let effects = match &raw.effects {
+            Some(t) => crate::effects::parse_effects(t, f)?,
+            None => crate::effects::Effects::default(),
+        };
         Ok(Model {
             path: path.to_path_buf(),
             description: raw.description.unwrap_or_default(),
@@ -637,7 +643,7 @@ impl Model {
             supply,
             driver,
             tank,
-            effects: crate::effects::Effects::default(),
+            effects,
             warnings,
         })
     }

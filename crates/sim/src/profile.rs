@@ -84,6 +84,58 @@ impl Profile {
         }
     }
 
+    /// A command through knots `(t, angle rad, speed rad/s)` (times increasing from the first
+    /// knot's time): each interval is two constant-acceleration halves that meet the angle and
+    /// speed at both ends, so the command is C¹ and passes through every knot. Used to drive
+    /// the rig by a measured steering-wheel angle (issue 8). [`Profile::phase`] and
+    /// [`Profile::averaging_window`] describe the rig manoeuvre only and mean nothing here.
+    pub fn through_knots(knots: &[(f64, f64, f64)]) -> Self {
+        let mut segments = Vec::with_capacity(2 * knots.len());
+        for w in knots.windows(2) {
+            let ((t0, a0, w0), (t1, a1, w1)) = (w[0], w[1]);
+            let h = t1 - t0;
+            // halves of h/2 with accelerations g1, g2: speed w0 + (g1 + g2) h/2 = w1 and angle
+            // a0 + w0 h + (3 g1 + g2) h²/8 = a1
+            let sum = 2.0 * (w1 - w0) / h;
+            let g1 = (8.0 * (a1 - a0 - w0 * h) / (h * h) - sum) / 2.0;
+            let g2 = sum - g1;
+            segments.push(Segment {
+                t0,
+                duration: 0.5 * h,
+                angle0: a0,
+                speed0: w0,
+                accel: g1,
+            });
+            let wm = w0 + g1 * 0.5 * h;
+            segments.push(Segment {
+                t0: t0 + 0.5 * h,
+                duration: 0.5 * h,
+                angle0: a0 + w0 * 0.5 * h + g1 * h * h / 8.0,
+                speed0: wm,
+                accel: g2,
+            });
+        }
+        if segments.is_empty() {
+            let (t0, a0, _) = knots.first().copied().unwrap_or((0.0, 0.0, 0.0));
+            segments.push(Segment {
+                t0,
+                duration: 0.0,
+                angle0: a0,
+                speed0: 0.0,
+                accel: 0.0,
+            });
+        }
+        let a_first = knots.first().map_or(0.0, |k| k.1);
+        Self {
+            segments,
+            speed: knots.iter().map(|k| k.2.abs()).fold(0.0, f64::max),
+            travel: knots
+                .iter()
+                .map(|k| (k.1 - a_first).abs())
+                .fold(0.0, f64::max),
+        }
+    }
+
     /// End time (s).
     pub fn duration(&self) -> f64 {
         let s = self.segments.last().unwrap();

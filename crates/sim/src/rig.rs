@@ -330,7 +330,10 @@ pub fn run_system(
     let throughput = 2.0 * displacement_per_rev * profile.travel / TAU;
     Ok(RunResult {
         case: Case {
-            relief: system.load.relief_l.cracking,
+            relief: match &system.load {
+                crate::system::Load::Rig(rig) => rig.relief_l.cracking,
+                crate::system::Load::Tractor(_) => f64::NAN,
+            },
             speed: profile.speed,
         },
         torque_cw: -mean(sums[0]),

@@ -7,15 +7,26 @@
 //! T→L, T→R, T→P. Mechanics: wheel+column+spool inertia driven by the PID actuator; leaf spring,
 //! pin stop and spool–sleeve friction between spool and sleeve; sleeve inertia driven through
 //! the cardan by the orbit gear torque.
+//!
+//! On the tractor ([`Load::Tractor`], docs/vehicle.md) the rig's flow source and reliefs are
+//! replaced by [`crate::vehicle::load::TractorLoad`]: LS pump and priority valve into P and LS,
+//! the cylinder chambers as part of the L and R nodes, the linkage and the vehicle. Its 7
+//! states follow the orbit chambers; after the rig's 4 quadratures come the tractor's
+//! ([`tq`]) for the volume and energy balances.
 
 use num_dual::{Dual64, DualSVec64, DualStruct};
 
+use crate::components::hydraulic_volume::HydraulicVolume;
 use crate::components::pressure_valve::PressureValve;
 use crate::components::rotary_valve::RotaryValve;
 use crate::effects::{EffectInputs, EffectOutputs};
 use crate::model::{Model, NODES, TANK, node_index};
 use crate::profile::Profile;
 use crate::real::{Real, c};
+use crate::vehicle::load::{
+    Drive, LoadFlows, LoadNodes, LoadPorts, TractorLoad, lidx, node_pressure_rate,
+};
+use crate::vehicle::manoeuvre::Manoeuvre;
 
 /// Dual lanes per Jacobian pass (measured fastest of 8, 14 and 27 for the 27 dynamic states).
 const LANES: usize = 14;
@@ -45,6 +56,70 @@ pub struct RigLoad {
     pub relief_r: PressureValve,
 }
 
+/// The tractor as the load: the components, what the manoeuvre prescribes, and the manoeuvre
+/// (the wheel command).
+#[derive(Debug, Clone)]
+pub struct TractorSetup {
+    /// Supply, cylinders, linkage, vehicle.
+    pub load: TractorLoad,
+    /// Forward and engine speed (engine 0 with the supply off).
+    pub drive: Drive,
+    /// The steering-wheel command.
+    pub manoeuvre: Manoeuvre,
+}
+
+/// What the steering unit works against.
+#[derive(Debug, Clone)]
+pub enum Load {
+    /// The test rig: flow source into P, reliefs from L and R.
+    Rig(RigLoad),
+    /// The tractor: LS supply, cylinders, linkage, vehicle (boxed: it is large).
+    Tractor(Box<TractorSetup>),
+}
+
+impl From<RigLoad> for Load {
+    fn from(l: RigLoad) -> Self {
+        Load::Rig(l)
+    }
+}
+
+/// Offsets of the tractor's quadratures from [`System::tractor_quadratures`]: volumes (m³) and
+/// energies (J), each the integral of the named flow or power. Pressures are gauge (the tank's
+/// gauge pressure carries the energy of the flow into tank).
+pub mod tq {
+    /// ∫ pump delivery (m³).
+    pub const PUMP_VOLUME: usize = 0;
+    /// ∫ p_pump · q_pump: hydraulic energy the pump delivers (J).
+    pub const PUMP_ENERGY: usize = 1;
+    /// ∫ T_driver · ω_column: the driver's work (J).
+    pub const DRIVER_ENERGY: usize = 2;
+    /// ∫ Σ Δp·Q over every orifice outside the orbit sets: valve passages, shift valve,
+    /// check valves, priority CF/EF edges and pilot (J).
+    pub const ORIFICE_LOSS: usize = 3;
+    /// ∫ (p_in Q_in − p_out Q_out − T_gear ω_gear) of the orbit sets: commutation losses and
+    /// chamber compression (J).
+    pub const ORBIT_LOSS: usize = 4;
+    /// ∫ friction power: column, sleeve, spool–sleeve, king pins (J).
+    pub const FRICTION_LOSS: usize = 5;
+    /// ∫ power into the leaf spring, the pin stop and the end stops (J).
+    pub const ELASTIC_WORK: usize = 6;
+    /// ∫ work of the linkage against the aligning moments (J).
+    pub const TYRE_WORK: usize = 7;
+    /// ∫ Σ p · (net inflow) of the node volumes and the pump line: compression energy (J).
+    pub const COMPRESSION_ENERGY: usize = 8;
+    /// ∫ p_tank · (net flow into tank) (J).
+    pub const TANK_ENERGY: usize = 9;
+    /// ∫ net inflow stored by compression in the L and R nodes (hose + moving chambers, m³):
+    /// path dependent, so integrated rather than taken from the end pressures.
+    pub const LR_STORAGE: usize = 10;
+    /// ∫ (dV_L/dt + dV_R/dt): oil taken by the cylinder chambers (m³).
+    pub const CYLINDER_VOLUME: usize = 11;
+    /// ∫ (|dV_L/dt| + |dV_R/dt|)/2: oil moved through the cylinders either way (m³).
+    pub const CYLINDER_THROUGHPUT: usize = 12;
+    /// Number of tractor quadratures.
+    pub const N: usize = 13;
+}
+
 /// The assembled ODE system.
 #[derive(Debug, Clone)]
 pub struct System {
@@ -52,9 +127,10 @@ pub struct System {
     pub model: Model,
     /// Valve passages resolved to nodes.
     pub valve: RotaryValve,
-    /// Rig load.
-    pub load: RigLoad,
-    /// Wheel command.
+    /// The load (rig or tractor).
+    pub load: Load,
+    /// Wheel command of the rig. On the tractor the manoeuvre in [`Load::Tractor`] commands
+    /// the wheel and this is [`Profile::still`] over the manoeuvre's duration.
     pub profile: Profile,
     /// +1 or −1: table gear angle = sign × cardan gear angle, chosen so that the orbit driven
     /// by the valve side that opens P-LG turns the sleeve after the spool (negative feedback).
@@ -69,6 +145,10 @@ pub struct System {
     pub q_orbit_out: usize,
     /// Index of ∫ Σ dV/dt of the chambers (m³).
     pub q_chamber_volume: usize,
+    /// First of the tractor's [`lidx::N`] load states (= `q_tank` on the rig: none).
+    pub load_start: usize,
+    /// First of the tractor's [`tq::N`] quadratures (= `n` on the rig: none).
+    pub tractor_quadratures: usize,
     /// Number of states.
     pub n: usize,
 }
@@ -80,7 +160,8 @@ pub struct Diagnostics {
     pub driver_torque: f64,
     /// Spool − sleeve (rad).
     pub valve_angle: f64,
-    /// Supply flow delivered into P after the bypass and relief (m³/s).
+    /// Supply flow delivered into P after the bypass and relief (m³/s); on the tractor, the
+    /// priority valve's CF flow minus its pilot.
     pub q_supply: f64,
     /// Flow leaving P through valve passages (m³/s).
     pub q_valve_from_p: f64,
@@ -96,9 +177,10 @@ impl System {
     /// Assemble a system from a model, a load and a command.
     pub fn new(
         model: Model,
-        load: RigLoad,
+        load: impl Into<Load>,
         profile: Profile,
     ) -> Result<Self, crate::error::SimError> {
+        let load = load.into();
         let valve = RotaryValve::new(model.valve_table.clone(), node_index).map_err(|m| {
             crate::error::SimError::Table {
                 path: model.valve_table.path.clone(),
@@ -118,6 +200,14 @@ impl System {
             chamber_start.push(n);
             n += o.motor.chambers();
         }
+        let load_start = n;
+        let extra = match &load {
+            Load::Rig(_) => 0,
+            Load::Tractor(_) => tq::N,
+        };
+        if matches!(load, Load::Tractor(_)) {
+            n += lidx::N;
+        }
         Ok(Self {
             model,
             valve,
@@ -129,15 +219,120 @@ impl System {
             q_chamber_compression: n + 1,
             q_orbit_out: n + 2,
             q_chamber_volume: n + 3,
-            n: n + 4,
+            load_start,
+            tractor_quadratures: n + 4,
+            n: n + 4 + extra,
         })
+    }
+
+    /// The steering unit `model` on the tractor `load`, driven by `manoeuvre`.
+    pub fn tractor(
+        model: Model,
+        load: TractorLoad,
+        manoeuvre: Manoeuvre,
+    ) -> Result<Self, crate::error::SimError> {
+        let drive = Drive {
+            forward_speed: manoeuvre.speed,
+            engine_speed: if manoeuvre.supply_off {
+                0.0
+            } else {
+                manoeuvre.engine_speed
+            },
+        };
+        let profile = Profile::still(manoeuvre.duration);
+        System::new(
+            model,
+            Load::Tractor(Box::new(TractorSetup {
+                load,
+                drive,
+                manoeuvre,
+            })),
+            profile,
+        )
+    }
+
+    /// The tractor setup, if the load is the tractor.
+    pub fn tractor_setup(&self) -> Option<&TractorSetup> {
+        match &self.load {
+            Load::Tractor(t) => Some(t),
+            Load::Rig(_) => None,
+        }
+    }
+
+    /// Commanded steering-wheel (angle rad, rate rad/s) at time t: the rig's profile or the
+    /// tractor's manoeuvre.
+    pub fn command(&self, t: f64) -> (f64, f64) {
+        match &self.load {
+            Load::Rig(_) => self.profile.command(t),
+            Load::Tractor(tr) => tr.manoeuvre.command(t),
+        }
+    }
+
+    /// Times the solver must stop at (input kinks), ending at the end of the run.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match &self.load {
+            Load::Rig(_) => self.profile.breakpoints(),
+            Load::Tractor(tr) => tr.manoeuvre.breakpoints(),
+        }
+    }
+
+    /// Duration of the run (s).
+    pub fn duration(&self) -> f64 {
+        match &self.load {
+            Load::Rig(_) => self.profile.duration(),
+            Load::Tractor(tr) => tr.manoeuvre.duration,
+        }
+    }
+
+    /// The LS node with the tractor's LS line added to the steering unit's LS volume.
+    fn ls_volume(&self, tr: &TractorSetup) -> HydraulicVolume {
+        let v = self.model.volumes[1];
+        HydraulicVolume {
+            volume: v.volume + tr.load.lines.ls_line_volume,
+            ..v
+        }
+    }
+
+    /// The tractor load's flows, volumes and powers at state x (None on the rig).
+    pub fn tractor_flows(&self, x: &[f64]) -> Option<LoadFlows<f64>> {
+        let tr = self.tractor_setup()?;
+        let p = &x[idx::PRESSURES..idx::PRESSURES + TANK];
+        let ports = LoadPorts {
+            p_l: p[4],
+            p_r: p[5],
+            p_p: p[0],
+            p_ls: p[1],
+            p_tank: self.model.tank.pressure,
+            external_torque: 0.0,
+        };
+        let mut dx = [0.0; lidx::N];
+        let s = self.load_start;
+        Some(
+            tr.load
+                .rates(&x[s..s + lidx::N], &ports, &tr.drive, &mut dx),
+        )
+    }
+
+    /// Kinetic energy of column, sleeve and linkage at state x (J).
+    pub fn kinetic_energy(&self, x: &[f64]) -> f64 {
+        let m = &self.model;
+        let mut e = 0.5 * m.column.inertia * x[idx::COLUMN_SPEED].powi(2)
+            + 0.5 * m.sleeve.inertia * x[idx::SLEEVE_SPEED].powi(2);
+        if let Some(tr) = self.tractor_setup() {
+            let s = self.load_start;
+            e += tr
+                .load
+                .kinetic_energy(x[s + lidx::WHEEL_ANGLE], x[s + lidx::WHEEL_RATE]);
+        }
+        e
     }
 
     /// Initial state: at rest, centred, P at the supply stand-by pressure, the rest at tank.
     pub fn initial_state(&self) -> Vec<f64> {
         let mut x = vec![self.model.tank.pressure; self.n];
         x[..idx::PRESSURES].fill(0.0);
-        x[idx::PRESSURES] = self.model.supply.bypass.cracking + self.model.tank.pressure;
+        let p_t = self.model.tank.pressure;
+        x[idx::PRESSURES] = self.model.supply.bypass.cracking + p_t;
         for q in [
             self.q_tank,
             self.q_chamber_compression,
@@ -145,6 +340,20 @@ impl System {
             self.q_chamber_volume,
         ] {
             x[q] = 0.0;
+        }
+        if let Some(tr) = self.tractor_setup() {
+            // stand-by: the pump line at the margin above a drained LS, P at the priority
+            // spring above it; everything at tank with the supply off
+            let on = tr.drive.engine_speed > 0.0;
+            let p_pump = if on { tr.load.pump.margin + p_t } else { p_t };
+            x[idx::PRESSURES] = if on {
+                tr.load.priority.spring + p_t
+            } else {
+                p_t
+            };
+            let s = self.load_start;
+            x[s..s + lidx::N].copy_from_slice(&tr.load.initial_state(p_pump));
+            x[self.tractor_quadratures..].fill(0.0);
         }
         x
     }
@@ -165,6 +374,9 @@ impl System {
         for o in &self.model.orbits {
             names.extend((1..=o.motor.chambers()).map(|i| format!("p_{}_chamber{i}_Pa", o.name)));
         }
+        if self.tractor_setup().is_some() {
+            names.extend(TractorLoad::state_names().iter().map(|s| s.to_string()));
+        }
         names.extend(
             [
                 "V_to_tank_m3",
@@ -175,6 +387,27 @@ impl System {
             .iter()
             .map(|s| s.to_string()),
         );
+        if self.tractor_setup().is_some() {
+            names.extend(
+                [
+                    "V_pump_m3",
+                    "E_pump_J",
+                    "E_driver_J",
+                    "E_orifice_loss_J",
+                    "E_orbit_loss_J",
+                    "E_friction_loss_J",
+                    "E_elastic_J",
+                    "E_tyre_J",
+                    "E_compression_J",
+                    "E_tank_J",
+                    "V_LR_storage_m3",
+                    "V_cylinders_m3",
+                    "V_cylinder_throughput_m3",
+                ]
+                .iter()
+                .map(|s| s.to_string()),
+            );
+        }
         names
     }
 
@@ -189,7 +422,7 @@ impl System {
     /// `mech` and the rest from `x` (so the solver coordinates need no copy of the state).
     fn rhs_with<T: Real>(&self, mech: &[T; idx::PRESSURES], x: &[T], t: f64, dx: &mut [T]) {
         let m = &self.model;
-        let cmd = self.profile.command(t);
+        let cmd = self.command(t);
         let th_c = mech[idx::COLUMN_ANGLE];
         let w_c = mech[idx::COLUMN_SPEED];
         let th_s = mech[idx::SLEEVE_ANGLE];
@@ -225,17 +458,29 @@ impl System {
 
         let phi = m.cardan.gear_angle(th_s - fx.cardan_lag);
         let ratio = m.cardan.ratio(phi);
-        let w_gear = w_s / ratio;
+        let w_gear = (w_s - fx.cardan_lag_rate) / ratio;
         let phi_tab = phi * self.gear_sign;
         let w_tab = w_gear * self.gear_sign;
 
         // hydraulics
+        let tractor = self.tractor_setup();
         let mut q = fx.flow_into;
+        let q_before_valve = q;
         self.valve.add_flows(&m.orifice, delta, &p, &mut q);
+        // orifice losses (tractor energy balance): a set of branches that conserves flow
+        // dissipates −Σ p_k ΔQ_k over the nodes it changes
+        let mut orifice_loss = c::<T>(0.0);
+        if tractor.is_some() {
+            for k in 0..=TANK {
+                orifice_loss -= p[k] * (q[k] - q_before_valve[k]);
+            }
+        }
         let (n_p, n_ls, n_lg, n_rg, n_l, n_r, n_lg2, n_rg2) = (0, 1, 2, 3, 4, 5, 6, 7);
-        let (into_p, spill) = m.supply.flows(p[n_p], p[n_ls], m.tank.pressure);
-        q[n_p] += into_p;
-        q[TANK] += spill;
+        if tractor.is_none() {
+            let (into_p, spill) = m.supply.flows(p[n_p], p[n_ls], m.tank.pressure);
+            q[n_p] += into_p;
+            q[TANK] += spill;
+        }
         let s = m.shift_valve.connected(p[n_p]);
         let a_open = s * m.shift_valve.area;
         let a_short = (-s + 1.0) * m.shift_valve.area;
@@ -248,21 +493,26 @@ impl System {
             let f = m.orifice.flow(area, dh, p[a] - p[b]);
             q[a] -= f;
             q[b] += f;
+            orifice_loss += f * (p[a] - p[b]);
         }
         for node in [n_l, n_r, n_p] {
             let f = m.check_valve.flow(p[TANK] - p[node]);
             q[TANK] -= f;
             q[node] += f;
+            orifice_loss += f * (p[TANK] - p[node]);
         }
-        for (node, relief) in [(n_l, &self.load.relief_l), (n_r, &self.load.relief_r)] {
-            let f = relief.flow(p[node] - p[TANK]);
-            q[node] -= f;
-            q[TANK] += f;
+        if let Load::Rig(rig) = &self.load {
+            for (node, relief) in [(n_l, &rig.relief_l), (n_r, &rig.relief_r)] {
+                let f = relief.flow(p[node] - p[TANK]);
+                q[node] -= f;
+                q[TANK] += f;
+            }
         }
         let mut t_gear = c::<T>(0.0);
         let mut compression = c::<T>(0.0);
         let mut orbit_out = c::<T>(0.0);
         let mut volume_rate = c::<T>(0.0);
+        let mut orbit_hydraulic_power = c::<T>(0.0);
         for (set, &start) in m.orbits.iter().zip(&self.chamber_start) {
             let (i_in, i_out) = if set.behind_shift_valve {
                 (n_lg2, n_rg2)
@@ -282,6 +532,7 @@ impl System {
             );
             q[i_in] -= r.from_in;
             q[i_out] += r.to_out;
+            orbit_hydraulic_power += p[i_in] * r.from_in - p[i_out] * r.to_out;
             t_gear += r.torque;
             compression += r.compression;
             orbit_out += r.to_out;
@@ -300,14 +551,82 @@ impl System {
             t_spring + t_pin + t_ss + fx.spool_sleeve_torque - t_slv - fx.sleeve_torque
                 + t_orbit_sleeve,
         );
+        let Some(tr) = tractor else {
+            for k in 0..TANK {
+                dx[idx::PRESSURES + k] =
+                    m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]) * fx.pressure_rate_scale[k];
+            }
+            dx[self.q_tank] = q[TANK];
+            dx[self.q_chamber_compression] = compression;
+            dx[self.q_orbit_out] = orbit_out;
+            dx[self.q_chamber_volume] = volume_rate;
+            return;
+        };
+
+        // the tractor: supply into P and LS, cylinder chambers on L and R, excess to tank
+        let ls = self.load_start;
+        let ports = LoadPorts {
+            p_l: p[n_l],
+            p_r: p[n_r],
+            p_p: p[n_p],
+            p_ls: p[n_ls],
+            p_tank: m.tank.pressure,
+            external_torque: c::<T>(0.0),
+        };
+        let fl = tr.load.rates(
+            &x[ls..ls + lidx::N],
+            &ports,
+            &tr.drive,
+            &mut dx[ls..ls + lidx::N],
+        );
+        fl.add_to(
+            &LoadNodes {
+                p: n_p,
+                ls: n_ls,
+                l: n_l,
+                r: n_r,
+                tank: TANK,
+            },
+            &mut q,
+        );
+        let ls_volume = self.ls_volume(tr);
+        let mut compression_power = c::<T>(0.0);
         for k in 0..TANK {
-            dx[idx::PRESSURES + k] =
-                m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]) * fx.pressure_rate_scale[k];
+            let rate = if k == n_l || k == n_r {
+                let v = if k == n_l { fl.l_volume } else { fl.r_volume };
+                node_pressure_rate(&m.fluid, &m.volumes[k], v, p[k], q[k])
+            } else if k == n_ls {
+                ls_volume.pressure_rate(&m.fluid, p[k], q[k])
+            } else {
+                m.volumes[k].pressure_rate(&m.fluid, p[k], q[k])
+            };
+            dx[idx::PRESSURES + k] = rate * fx.pressure_rate_scale[k];
+            compression_power += p[k] * q[k];
         }
+        let p_pl = x[ls + lidx::PUMP_LINE_PRESSURE];
+        compression_power += p_pl * (fl.q_pump - fl.q_cf - fl.q_excess);
+        orifice_loss += fl.q_cf * (p_pl - p[n_p])
+            + fl.q_into_ls * (p[n_p] - p[n_ls])
+            + fl.q_excess * (p_pl - p[TANK]);
         dx[self.q_tank] = q[TANK];
         dx[self.q_chamber_compression] = compression;
         dx[self.q_orbit_out] = orbit_out;
         dx[self.q_chamber_volume] = volume_rate;
+        let e = self.tractor_quadratures;
+        dx[e + tq::PUMP_VOLUME] = fl.q_pump;
+        dx[e + tq::PUMP_ENERGY] = fl.q_pump * p_pl;
+        dx[e + tq::DRIVER_ENERGY] = t_drv * w_c;
+        dx[e + tq::ORIFICE_LOSS] = orifice_loss;
+        dx[e + tq::ORBIT_LOSS] = orbit_hydraulic_power - t_gear * w_tab;
+        dx[e + tq::FRICTION_LOSS] =
+            t_col * w_c + t_slv * w_s + t_ss * rate + fl.kingpin_friction_power;
+        dx[e + tq::ELASTIC_WORK] = (t_spring + t_pin) * rate + fl.stop_power;
+        dx[e + tq::TYRE_WORK] = fl.tyre_power;
+        dx[e + tq::COMPRESSION_ENERGY] = compression_power;
+        dx[e + tq::TANK_ENERGY] = q[TANK] * m.tank.pressure;
+        dx[e + tq::LR_STORAGE] = q[n_l] + q[n_r];
+        dx[e + tq::CYLINDER_VOLUME] = fl.dvdt_l + fl.dvdt_r;
+        dx[e + tq::CYLINDER_THROUGHPUT] = (fl.dvdt_l.abs() + fl.dvdt_r.abs()) * 0.5;
     }
 
     /// f(x, t) in f64.
@@ -364,6 +683,32 @@ impl System {
         ] {
             s[q] = 1e-4;
         }
+        if self.tractor_setup().is_some() {
+            // wheel angle 1e-2 rad (0.6°, 1/100 of the travel), its rate 0.1 rad/s, side slip
+            // 1e-3 rad, yaw rate 1e-2 rad/s, pump and priority fractions 1e-2, pump line 10 bar
+            // like the nodes; volumes 100 cm³, energies 100 J (they feed nothing)
+            let l = self.load_start;
+            s[l + lidx::WHEEL_ANGLE] = 1e-2;
+            s[l + lidx::WHEEL_RATE] = 0.1;
+            s[l + lidx::SIDE_SLIP] = 1e-3;
+            s[l + lidx::YAW_RATE] = 1e-2;
+            s[l + lidx::PUMP_FRACTION] = 1e-2;
+            s[l + lidx::PRIORITY_SPOOL] = 1e-2;
+            s[l + lidx::PUMP_LINE_PRESSURE] = 1e6;
+            for k in 0..tq::N {
+                s[self.tractor_quadratures + k] = if matches!(
+                    k,
+                    tq::PUMP_VOLUME
+                        | tq::LR_STORAGE
+                        | tq::CYLINDER_VOLUME
+                        | tq::CYLINDER_THROUGHPUT
+                ) {
+                    1e-4
+                } else {
+                    100.0
+                };
+            }
+        }
         s
     }
 
@@ -416,7 +761,7 @@ impl System {
     /// the whole angle allowed errors of rtol·2π in them (at rtol 1e-3, 0.6 % of the torque).
     pub fn to_solver(&self, t: f64, x: &[f64], y: &mut [f64]) {
         y.copy_from_slice(x);
-        y[idx::COLUMN_ANGLE] = x[idx::COLUMN_ANGLE] - self.profile.command(t).0;
+        y[idx::COLUMN_ANGLE] = x[idx::COLUMN_ANGLE] - self.command(t).0;
         y[idx::SLEEVE_ANGLE] = x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE];
         y[idx::SLEEVE_SPEED] = x[idx::COLUMN_SPEED] - x[idx::SLEEVE_SPEED];
     }
@@ -424,7 +769,7 @@ impl System {
     /// The physical state x from solver coordinates y (inverse of [`System::to_solver`]).
     pub fn to_physical<T: Real>(&self, t: f64, y: &[T], x: &mut [T]) {
         x.copy_from_slice(y);
-        x[idx::COLUMN_ANGLE] = y[idx::COLUMN_ANGLE] + self.profile.command(t).0;
+        x[idx::COLUMN_ANGLE] = y[idx::COLUMN_ANGLE] + self.command(t).0;
         x[idx::SLEEVE_ANGLE] = x[idx::COLUMN_ANGLE] - y[idx::SLEEVE_ANGLE];
         x[idx::SLEEVE_SPEED] = x[idx::COLUMN_SPEED] - y[idx::SLEEVE_SPEED];
     }
@@ -435,7 +780,7 @@ impl System {
         self.to_physical(t, &y[..idx::PRESSURES], &mut mech);
         self.rhs_with(&mech, y, t, dy);
         let (w_c, a_c) = (dy[idx::COLUMN_ANGLE], dy[idx::COLUMN_SPEED]);
-        dy[idx::COLUMN_ANGLE] = w_c - self.profile.command(t).1;
+        dy[idx::COLUMN_ANGLE] = w_c - self.command(t).1;
         dy[idx::SLEEVE_ANGLE] = w_c - dy[idx::SLEEVE_ANGLE];
         dy[idx::SLEEVE_SPEED] = a_c - dy[idx::SLEEVE_SPEED];
     }
@@ -443,12 +788,15 @@ impl System {
     /// Named instantaneous values at state x, time t.
     pub fn diagnostics(&self, x: &[f64], t: f64) -> Diagnostics {
         let m = &self.model;
-        let cmd = self.profile.command(t);
+        let cmd = self.command(t);
         let delta = x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE];
         let mut p = [0.0; TANK + 1];
         p[..TANK].copy_from_slice(&x[idx::PRESSURES..idx::PRESSURES + TANK]);
         p[TANK] = m.tank.pressure;
-        let (into_p, _) = m.supply.flows(p[0], p[1], m.tank.pressure);
+        let into_p = match self.tractor_flows(x) {
+            Some(fl) => fl.q_into_p,
+            None => m.supply.flows(p[0], p[1], m.tank.pressure).0,
+        };
         let mut q_valve_from_p = 0.0;
         let loc = self.valve.table.table.locate(delta);
         for (pass, &(a, b)) in self.valve.table.passages.iter().zip(&self.valve.nodes) {
@@ -469,10 +817,13 @@ impl System {
             valve_angle: delta,
             q_supply: into_p,
             q_valve_from_p,
-            q_relief: (
-                self.load.relief_l.flow(p[4] - p[TANK]),
-                self.load.relief_r.flow(p[5] - p[TANK]),
-            ),
+            q_relief: match &self.load {
+                Load::Rig(rig) => (
+                    rig.relief_l.flow(p[4] - p[TANK]),
+                    rig.relief_r.flow(p[5] - p[TANK]),
+                ),
+                Load::Tractor(_) => (0.0, 0.0),
+            },
             orbit_angle: m.cardan.gear_angle(x[idx::SLEEVE_ANGLE]) * self.gear_sign,
             shift: m.shift_valve.connected(p[0]),
         }

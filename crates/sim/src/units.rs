@@ -67,6 +67,10 @@ pub enum Kind {
     Frequency,
     /// m³/rad, a pump's or motor's displacement.
     Displacement,
+    /// N·m/Pa, a torque that grows with a pressure (pressure-dependent friction).
+    TorquePerPressure,
+    /// m³/Pa, hydraulic capacitance (fluid stored per unit pressure rise).
+    Capacitance,
 }
 
 impl Kind {
@@ -94,6 +98,8 @@ impl Kind {
             Kind::Speed => "speed",
             Kind::Frequency => "frequency",
             Kind::Displacement => "displacement",
+            Kind::TorquePerPressure => "torque per pressure",
+            Kind::Capacitance => "hydraulic capacitance",
         }
     }
 
@@ -154,7 +160,24 @@ impl Kind {
                 ("m3/rad", 1.0),
                 ("L/rev", 1e-3 / (2.0 * PI)),
             ],
+            Kind::TorquePerPressure => &[("N.m/Pa", 1.0), ("N.m/bar", 1e-5), ("N.m/MPa", 1e-6)],
+            Kind::Capacitance => &[
+                ("m3/Pa", 1.0),
+                ("mm3/bar", 1e-9 / 1e5),
+                ("cm3/bar", 1e-6 / 1e5),
+                ("L/bar", 1e-3 / 1e5),
+            ],
         }
+    }
+
+    /// SI factor of `unit` (any spelling [`normalise_unit`] accepts) if it is a unit of this
+    /// kind: `Kind::Angle.factor("°") == Some(π/180)`.
+    pub fn factor(self, unit: &str) -> Option<f64> {
+        let unit = normalise_unit(unit);
+        self.units()
+            .iter()
+            .find(|(u, _)| *u == unit)
+            .map(|(_, f)| *f)
     }
 
     fn examples(self) -> String {

@@ -1,21 +1,253 @@
-//! `steer compare` (issue 8): Compare the model with a measurement campaign.
+//! `steer compare CAMPAIGN --model MODEL --out DIR`: every measured run through the model with
+//! its measured input; errors per channel, run and regime, ranked worst first; plots.
+//!
+//! Writes `errors.csv` (all groups, worst first after each channel's overall row),
+//! `summary.json` (findings, noise levels, masked samples), `summary_rows.csv` (summary
+//! tables), `runs/<run>.csv` and `plots/<run>_<channel>.svg`. The table and plot writers here
+//! are shared with `steer diagnose` and `steer fit`.
 
 use std::path::PathBuf;
+
+use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::compare::{compare, names};
+use hydrosteer_sim::model::Model;
+use hydrosteer_sim::output::write_text_atomic;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use hydrosteer_plot::{Chart, write_panels};
+use hydrosteer_sim::measurement::channel::Channel;
+use hydrosteer_sim::measurement::errors::ErrorRow;
+use hydrosteer_sim::measurement::residuals::{Item, Label};
 
 /// Arguments of `steer compare`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input file.
+    /// Campaign file (sim/campaigns/*.toml).
     pub input: PathBuf,
+    /// Model file.
+    #[arg(long)]
+    pub model: PathBuf,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
 }
 
+/// Noise and masking facts of a campaign for the JSON summaries.
+pub fn campaign_json(
+    campaign: &Campaign,
+    ev: &hydrosteer_sim::measurement::residuals::Evaluator,
+) -> serde_json::Value {
+    serde_json::json!({
+        "campaign": campaign.path.display().to_string(),
+        "noise": ev.noise.iter().map(|(c, s)| serde_json::json!({
+            "channel": c.column(), "sigma": s, "unit": c.unit(), "source": ev.noise_source[c],
+        })).collect::<Vec<_>>(),
+        "masked": campaign.runs.iter().filter(|r| !r.data.masked.is_empty()).map(|r| serde_json::json!({
+            "run": r.name, "cells": r.data.masked.len(),
+            "first": r.data.masked.iter().take(10).map(|m| serde_json::json!({
+                "line": m.line, "channel": m.channel.column(), "time_s": m.time})).collect::<Vec<_>>(),
+        })).chain(campaign.summaries.iter().filter(|s| !s.table.masked.is_empty()).map(|s| serde_json::json!({
+            "summary": s.name, "cells": s.table.masked.iter().map(|(l, c)| format!("line {l} {c}")).collect::<Vec<_>>(),
+        }))).collect::<Vec<_>>(),
+        "oil_temperature_C": campaign.runs.iter().filter_map(|r| r.oil_temperature.map(|t| serde_json::json!({
+            "run": r.name, "temperature_C": t,
+            "note": "recorded only: the model's viscosity is fixed"}))).collect::<Vec<_>>(),
+    })
+}
+
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    Err(format!(
-        "{}: `steer compare` is not built yet (issue 8)",
-        args.input.display()
-    ))
+    let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
+    let model = Model::load(&args.model).map_err(|e| e.to_string())?;
+    let c = compare(&campaign, &model).map_err(|e| e.to_string())?;
+    let (_, sums) = names(&campaign);
+    let series: [(&str, &[f64]); 1] = [("model", &c.simulated)];
+    write_run_outputs(&args.out, &campaign, &c.evaluator.labels, &series)?;
+    if !campaign.summaries.is_empty() {
+        write_text_atomic(
+            &args.out.join("summary_rows.csv"),
+            &summary_csv(&c.evaluator.labels, &series, &sums),
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    write_text_atomic(&args.out.join("errors.csv"), &errors_csv(&c.errors))
+        .map_err(|e| e.to_string())?;
+    for f in &c.findings {
+        eprintln!("steer: {f}");
+    }
+    let json = serde_json::json!({
+        "model": args.model.display().to_string(),
+        "measurement": campaign_json(&campaign, &c.evaluator),
+        "findings": c.findings,
+        "worst": errors_json(&c.errors.iter().filter(|e| e.group != "all" && e.group != "run").take(10).cloned().collect::<Vec<_>>()),
+        "overall": errors_json(&c.errors.iter().filter(|e| e.group == "all").cloned().collect::<Vec<_>>()),
+    });
+    write_text_atomic(
+        &args.out.join("summary.json"),
+        &serde_json::to_string_pretty(&json).unwrap(),
+    )
+    .map_err(|e| e.to_string())
+}
+
+// ---- shared report writers (also used by cmd_diagnose and cmd_fit) ----
+
+/// Error rows as CSV text.
+pub fn errors_csv(rows: &[ErrorRow]) -> String {
+    let mut s = String::from(
+        "channel,group,value,samples,rms,bias,noise,rms_over_noise,share_of_squared_error\n",
+    );
+    for e in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{:.6},{:+.6},{:.6},{:.3},{:.4}\n",
+            e.channel,
+            e.group,
+            e.value,
+            e.n,
+            e.rms,
+            e.bias,
+            e.noise,
+            e.rms_over_noise(),
+            e.share
+        ));
+    }
+    s
+}
+
+/// Error rows as JSON.
+pub fn errors_json(rows: &[ErrorRow]) -> serde_json::Value {
+    serde_json::Value::Array(
+        rows.iter()
+            .map(|e| {
+                serde_json::json!({
+                    "channel": e.channel.column(), "unit": e.channel.unit(), "group": e.group,
+                    "value": e.value, "samples": e.n, "rms": e.rms, "bias": e.bias,
+                    "noise": e.noise, "rms_over_noise": e.rms_over_noise(), "share": e.share,
+                })
+            })
+            .collect(),
+    )
+}
+
+/// Per time-series run: `<run>_<channel>.svg` panels (measured and model against time;
+/// residual against time; residual against angle) and `<run>.csv` with every channel.
+pub fn write_run_outputs(
+    out: &Path,
+    campaign: &Campaign,
+    labels: &[Label],
+    series: &[(&str, &[f64])],
+) -> Result<(), String> {
+    // (run, channel) -> [(sample, label index)]
+    let mut groups: BTreeMap<(usize, Channel), Vec<usize>> = BTreeMap::new();
+    for (k, l) in labels.iter().enumerate() {
+        if let Item::Run(r) = l.item {
+            groups.entry((r, l.channel)).or_default().push(k);
+        }
+    }
+    let mut per_run: BTreeMap<usize, String> = BTreeMap::new();
+    for ((r, c), ks) in &groups {
+        let run = &campaign.runs[*r];
+        let t = &run.data.time;
+        let angle = run.data.get(Channel::SwAngle).unwrap();
+        let measured: Vec<(f64, f64)> = ks
+            .iter()
+            .map(|&k| (t[labels[k].sample], labels[k].measured))
+            .collect();
+        let mut main = Chart::new(
+            format!("{} {}", run.name, c),
+            "time (s)",
+            format!("{} ({})", c.column(), c.unit()),
+        )
+        .dashed_line("measured", measured);
+        let mut res_t = Chart::new("residual (model − measured)", "time (s)", c.unit());
+        let mut res_a = Chart::new(
+            "residual against angle",
+            "steering-wheel angle (deg)",
+            c.unit(),
+        );
+        for (name, sim) in series {
+            main = main.line(
+                *name,
+                ks.iter().map(|&k| (t[labels[k].sample], sim[k])).collect(),
+            );
+            res_t = res_t.line(
+                *name,
+                ks.iter()
+                    .map(|&k| (t[labels[k].sample], sim[k] - labels[k].measured))
+                    .collect(),
+            );
+            res_a = res_a.line(
+                *name,
+                ks.iter()
+                    .map(|&k| (angle[labels[k].sample], sim[k] - labels[k].measured))
+                    .collect(),
+            );
+        }
+        let file = format!("{}_{}.svg", run.name, c.column());
+        write_panels(&out.join("plots").join(file), &[main, res_t, res_a], 1)
+            .map_err(|e| e.to_string())?;
+        let csv = per_run.entry(*r).or_default();
+        for &k in ks {
+            let l = &labels[k];
+            csv.push_str(&format!(
+                "{:.6},{:.6},{},{},{},{:.6}",
+                t[l.sample],
+                angle[l.sample],
+                c.column(),
+                l.direction.label(),
+                l.phase.label(),
+                l.measured
+            ));
+            for (_, sim) in series {
+                csv.push_str(&format!(",{:.6}", sim[k]));
+            }
+            csv.push('\n');
+        }
+    }
+    for (r, body) in per_run {
+        let mut head = String::from("time_s,sw_angle_deg,channel,direction,phase,measured");
+        for (name, _) in series {
+            head.push_str(&format!(",{name}"));
+        }
+        head.push('\n');
+        write_text_atomic(
+            &out.join("runs")
+                .join(format!("{}.csv", campaign.runs[r].name)),
+            &(head + &body),
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Summary rows: measured and model mean torques (magnitudes) as CSV.
+pub fn summary_csv(labels: &[Label], series: &[(&str, &[f64])], names: &[String]) -> String {
+    let mut s = String::from("summary,row,speed_rpm,relief_bar,direction,measured_Nm");
+    for (n, _) in series {
+        s.push_str(&format!(",{n}_Nm,{n}_error_percent"));
+    }
+    s.push('\n');
+    for (k, l) in labels.iter().enumerate() {
+        if let Item::Row(sm, r) = l.item {
+            s.push_str(&format!(
+                "{},{},{},{},{},{:.4}",
+                names[sm],
+                r + 1,
+                l.speed_rpm,
+                l.relief_bar,
+                l.direction.label(),
+                l.measured.abs()
+            ));
+            for (_, sim) in series {
+                s.push_str(&format!(
+                    ",{:.4},{:+.2}",
+                    sim[k].abs(),
+                    100.0 * (sim[k].abs() / l.measured.abs() - 1.0)
+                ));
+            }
+            s.push('\n');
+        }
+    }
+    s
 }

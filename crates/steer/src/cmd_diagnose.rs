@@ -1,21 +1,111 @@
-//! `steer diagnose` (issue 8): Rank candidate effects.
+//! `steer diagnose CAMPAIGN --model MODEL --out DIR`: fit the baseline's free parameters, then
+//! rank the candidate effects of the library by how much of the remaining residual each
+//! explains, with the signature behind it, a confidence and its reasons (method:
+//! `hydrosteer_sim::measurement::diagnose`). Writes `diagnosis.json`, `candidates.csv` and,
+//! when a cause is named, `model.toml` with it fitted.
 
 use std::path::PathBuf;
+
+use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose, expected_signature};
+use hydrosteer_sim::measurement::fit::Fitted;
+use hydrosteer_sim::model::Model;
+use hydrosteer_sim::output::write_text_atomic;
 
 /// Arguments of `steer diagnose`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input file.
+    /// Campaign file (sim/campaigns/*.toml).
     pub input: PathBuf,
+    /// Model file.
+    #[arg(long)]
+    pub model: PathBuf,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Most samples per run and channel in the residual.
+    #[arg(long, default_value_t = 300)]
+    pub max_points: usize,
+}
+
+/// A fitted parameter as JSON, in its display unit.
+pub fn fitted_json(p: &Fitted) -> serde_json::Value {
+    serde_json::json!({
+        "key": p.free.key, "unit": p.free.unit,
+        "start": p.free.value / p.free.factor,
+        "value": p.value / p.free.factor,
+        "sigma": if p.sigma.is_finite() { Some(p.sigma / p.free.factor) } else { None },
+        "at_bound": p.at_bound,
+    })
 }
 
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    Err(format!(
-        "{}: `steer diagnose` is not built yet (issue 8)",
-        args.input.display()
-    ))
+    let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
+    let model = Model::load(&args.model).map_err(|e| e.to_string())?;
+    let mut opts = DiagnoseOptions::default();
+    opts.fit.max_points = args.max_points;
+    let d = diagnose(&campaign, &model, opts).map_err(|e| e.to_string())?;
+    let mut csv = String::from(
+        "round,included,rank,effect,explained_screen,explained_refit,chi2_per_n_after,delta_bic,model_evaluations,seconds,signature,expected_signature\n",
+    );
+    for (k, r) in d.rounds.iter().enumerate() {
+        for (rank, c) in r.candidates.iter().enumerate() {
+            csv.push_str(&format!(
+                "{},{},{},{},{:.4},{},{:.4},{:.1},{},{:.2},\"{}\",\"{}\"\n",
+                k + 1,
+                r.included.join("+"),
+                rank + 1,
+                c.name,
+                c.screened,
+                c.refitted.map_or(String::new(), |f| format!("{f:.4}")),
+                c.rss / d.n as f64,
+                c.delta_bic,
+                c.evaluations,
+                c.seconds,
+                c.signature,
+                expected_signature(&c.name)
+            ));
+        }
+    }
+    write_text_atomic(&args.out.join("candidates.csv"), &csv).map_err(|e| e.to_string())?;
+    let json = serde_json::json!({
+        "model": args.model.display().to_string(),
+        "campaign": campaign.path.display().to_string(),
+        "statement": d.statement,
+        "named": d.named,
+        "confidence": d.confidence.label(),
+        "reasons": d.reasons,
+        "residual_entries": d.n,
+        "chi2_per_n": { "model_as_given": d.chi2_initial, "after_baseline_fit": d.chi2_baseline },
+        "baseline_fit": d.baseline.iter().map(fitted_json).collect::<Vec<_>>(),
+        "rounds": d.rounds.iter().map(|r| serde_json::json!({
+            "included": r.included,
+            "candidates": r.candidates.iter().map(|c| serde_json::json!({
+                "effect": c.name, "explained_screen": c.screened, "explained_refit": c.refitted,
+                "chi2_per_n_after": c.rss / d.n as f64, "delta_bic": c.delta_bic,
+                "parameters": c.parameters.iter().map(fitted_json).collect::<Vec<_>>(),
+                "signature": c.signature, "expected_signature": expected_signature(&c.name),
+                "cost": { "model_evaluations": c.evaluations, "seconds": c.seconds },
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "seconds": { "baseline_fit": d.baseline_seconds, "total": d.seconds },
+    });
+    write_text_atomic(
+        &args.out.join("diagnosis.json"),
+        &serde_json::to_string_pretty(&json).unwrap(),
+    )
+    .map_err(|e| e.to_string())?;
+    if !d.named.is_empty() {
+        crate::cmd_fit::write_model(&args.model, &d.model, &args.out.join("model.toml"))?;
+    }
+    eprintln!(
+        "steer: {} (confidence: {})",
+        d.statement,
+        d.confidence.label()
+    );
+    for r in &d.reasons {
+        eprintln!("steer:   {r}");
+    }
+    Ok(())
 }

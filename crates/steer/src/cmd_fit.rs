@@ -1,21 +1,220 @@
-//! `steer fit` (issue 8): Fit effects.
+//! `steer fit CAMPAIGN --model MODEL --with EFFECT... --out DIR`: fit the chosen effects'
+//! magnitudes with the baseline's free parameters (method: `hydrosteer_sim::measurement::fit`);
+//! report the error before and after per regime, the parameters with uncertainties, the
+//! information criteria and the held-out error; write the updated model (`DIR/model.toml`,
+//! table paths rewritten for its folder; with `--update-model` also the model file in place).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::compare::names;
+use hydrosteer_sim::measurement::errors::error_table;
+use hydrosteer_sim::measurement::fit::{FitOptions, fit};
+use hydrosteer_sim::model::Model;
+use hydrosteer_sim::output::write_text_atomic;
+
+use crate::cmd_compare::{errors_csv, errors_json, summary_csv, write_run_outputs};
+use crate::cmd_diagnose::fitted_json;
 
 /// Arguments of `steer fit`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input file.
+    /// Campaign file (sim/campaigns/*.toml).
     pub input: PathBuf,
+    /// Model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Effects to switch on and fit (names from the library, docs/effects.md).
+    #[arg(long = "with", num_args = 1..)]
+    pub with: Vec<String>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Also rewrite the model file in place.
+    #[arg(long)]
+    pub update_model: bool,
+    /// Most samples per run and channel in the residual.
+    #[arg(long, default_value_t = 300)]
+    pub max_points: usize,
+}
+
+/// Canonical absolute form of `p` (as given if it cannot be resolved).
+fn absolute(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// `target` relative to folder `from` (both absolute).
+fn relative(target: &Path, from: &Path) -> PathBuf {
+    let t: Vec<_> = target.components().collect();
+    let f: Vec<_> = from.components().collect();
+    let common = t.iter().zip(&f).take_while(|(a, b)| a == b).count();
+    let mut out = PathBuf::new();
+    for _ in common..f.len() {
+        out.push("..");
+    }
+    for c in &t[common..] {
+        out.push(c);
+    }
+    out
+}
+
+/// The model file's text with `[column.friction]` and `[effects.*]` from `fitted`, table
+/// paths (`table`, `spring`) rewritten relative to the folder of `dest`.
+pub fn model_text(source: &Path, fitted: &Model, dest: &Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(source).map_err(|e| format!("{}: {e}", source.display()))?;
+    let text = crate::cmd_calibrate::rewrite_column_friction(&text, &fitted.column_friction)
+        .map_err(|e| format!("{}: {e}", source.display()))?;
+    let src_dir = absolute(source.parent().unwrap_or(Path::new(".")));
+    std::fs::create_dir_all(dest.parent().unwrap_or(Path::new(".")))
+        .map_err(|e| format!("{}: {e}", dest.display()))?;
+    let dest_dir = absolute(dest.parent().unwrap_or(Path::new(".")));
+    let mut out = String::new();
+    let mut in_effects = false;
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            in_effects = trimmed.starts_with("[effects");
+        }
+        if in_effects {
+            continue; // replaced below
+        }
+        let key = trimmed.split('=').next().unwrap_or("").trim();
+        let rest = trimmed.split_once('=').map(|x| x.1.trim()).unwrap_or("");
+        if (key == "table" || key == "spring") && rest.starts_with('"') && src_dir != dest_dir {
+            let end = rest[1..].find('"').map(|k| k + 1).unwrap_or(rest.len());
+            let rel = &rest[1..end];
+            let comment = &rest[(end + 1).min(rest.len())..];
+            let new = relative(&absolute(&src_dir.join(rel)), &dest_dir);
+            out.push_str(&format!("{key} = {:?}{comment}\n", new.to_string_lossy()));
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    let effects = fitted.effects.to_toml();
+    if !fitted.effects.is_empty() {
+        out.push_str("\n# effects fitted by `steer fit` / `steer diagnose`\n");
+        out.push_str(&toml::to_string(&effects).map_err(|e| e.to_string())?);
+    }
+    Ok(out)
+}
+
+/// Write the fitted model next to the outputs (atomic).
+pub fn write_model(source: &Path, fitted: &Model, dest: &Path) -> Result<(), String> {
+    let text = model_text(source, fitted, dest)?;
+    write_text_atomic(dest, &text).map_err(|e| e.to_string())?;
+    // read it back: a file this command writes must load
+    Model::load(dest).map_err(|e| format!("the written model does not load: {e}"))?;
+    Ok(())
 }
 
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    Err(format!(
-        "{}: `steer fit` is not built yet (issue 8)",
-        args.input.display()
-    ))
+    if args.with.is_empty() {
+        return Err("--with needs at least one effect".into());
+    }
+    let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
+    let model = Model::load(&args.model).map_err(|e| e.to_string())?;
+    let opts = FitOptions {
+        max_points: args.max_points,
+        ..FitOptions::default()
+    };
+    let f = fit(&campaign, &model, &args.with, opts).map_err(|e| e.to_string())?;
+    let (runs, sums) = names(&campaign);
+    let before = error_table(&f.labels, &f.before, &runs, &sums);
+    let after = error_table(&f.labels, &f.after, &runs, &sums);
+    write_text_atomic(&args.out.join("errors_before.csv"), &errors_csv(&before))
+        .map_err(|e| e.to_string())?;
+    write_text_atomic(&args.out.join("errors_after.csv"), &errors_csv(&after))
+        .map_err(|e| e.to_string())?;
+    let series: [(&str, &[f64]); 2] = [("before", &f.before), ("after", &f.after)];
+    write_run_outputs(&args.out, &campaign, &f.labels, &series)?;
+    if !campaign.summaries.is_empty() {
+        write_text_atomic(
+            &args.out.join("summary_rows.csv"),
+            &summary_csv(&f.labels, &series, &sums),
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    let (c0, c1) = f.criteria;
+    let mut warnings = Vec::new();
+    if c1.bic - c0.bic > -10.0 {
+        warnings.push(format!(
+            "BIC improves by only {:.1} (< 10): the added parameters are not clearly supported; the fit may be over-fitting",
+            c0.bic - c1.bic
+        ));
+    }
+    if let Some((b, a)) = f.held_out_torque_rms {
+        if a >= b {
+            warnings.push(format!(
+                "held-out torque error did not fall ({b:.4} → {a:.4} N·m): the fit does not generalise"
+            ));
+        }
+    } else {
+        warnings.push(
+            "no run is marked held_out: over-fitting is judged by the information criteria only"
+                .into(),
+        );
+    }
+    let dest = args.out.join("model.toml");
+    write_model(&args.model, &f.model, &dest)?;
+    if args.update_model {
+        write_model(&args.model, &f.model, &args.model)?;
+    }
+    let pairs = |rows: &[hydrosteer_sim::measurement::errors::ErrorRow]| {
+        errors_json(
+            &rows
+                .iter()
+                .filter(|e| e.group != "run")
+                .cloned()
+                .collect::<Vec<_>>(),
+        )
+    };
+    let json = serde_json::json!({
+        "model": args.model.display().to_string(),
+        "with": args.with,
+        "parameters": f.parameters.iter().map(fitted_json).collect::<Vec<_>>(),
+        "criteria": {
+            "before": { "n": c0.n, "k": c0.k, "rss": c0.rss, "aic": c0.aic, "bic": c0.bic },
+            "after": { "n": c1.n, "k": c1.k, "rss": c1.rss, "aic": c1.aic, "bic": c1.bic },
+        },
+        "held_out_torque_rms_Nm": f.held_out_torque_rms.map(|(b, a)| serde_json::json!({"before": b, "after": a})),
+        "errors_before": pairs(&before),
+        "errors_after": pairs(&after),
+        "warnings": warnings,
+        "gauss_newton_iterations": f.iterations,
+        "model_evaluations": f.evaluations,
+        "written_model": dest.display().to_string(),
+    });
+    write_text_atomic(
+        &args.out.join("fit.json"),
+        &serde_json::to_string_pretty(&json).unwrap(),
+    )
+    .map_err(|e| e.to_string())?;
+    for p in &f.parameters {
+        eprintln!(
+            "steer: {} = {:.5} ± {:.2e} {}{}",
+            p.free.key,
+            p.value / p.free.factor,
+            p.sigma / p.free.factor,
+            p.free.unit,
+            if p.at_bound { " (on a bound)" } else { "" }
+        );
+    }
+    for (b, a) in before.iter().zip(&after).filter(|(b, _)| b.group == "all") {
+        eprintln!(
+            "steer: {}: RMS {:.4} → {:.4} {}",
+            b.channel,
+            b.rms,
+            after
+                .iter()
+                .find(|x| x.group == "all" && x.channel == b.channel)
+                .map_or(a.rms, |x| x.rms),
+            b.channel.unit()
+        );
+    }
+    for w in &warnings {
+        eprintln!("steer: warning: {w}");
+    }
+    Ok(())
 }

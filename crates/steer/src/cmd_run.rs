@@ -1,21 +1,158 @@
-//! `steer run` (issue 6): Run a manoeuvre on the tractor.
+//! `steer run` (issue 6): one manoeuvre on the tractor. Writes `timeseries.csv` (units in the
+//! column names), `summary.json` and the plots (`time.svg`, `loop.svg`, with a baseline peak
+//! `loop_normalised.svg`, for emergency steering `emergency_torque_vs_dp.svg`) into `--out`.
+//! Everything is made before anything is moved into `--out`, so a failure writes nothing.
+//!
+//! The tractor is, in order: `--tractor`, the manoeuvre's own `tractor` key, or
+//! `../models/tractor.toml` beside the manoeuvre's folder (the shipped layout
+//! `sim/manoeuvres` + `sim/models`). The steering unit is the tractor's `base`, or `--model`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use hydrosteer_sim::model::Model;
+use hydrosteer_sim::study::freshness::ensure_tables_fresh_report;
+use hydrosteer_sim::units::{Kind, Quantity};
+use hydrosteer_sim::vehicle::config::TractorConfig;
+use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
+use hydrosteer_sim::vehicle::run::{run_manoeuvre, write_outputs};
 
 /// Arguments of `steer run`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input file.
+    /// Manoeuvre file, e.g. sim/manoeuvres/sine_75deg_0p2hz.toml.
     pub input: PathBuf,
+    /// Tractor file (default: the manoeuvre's `tractor` key, else ../models/tractor.toml
+    /// beside the manoeuvre's folder).
+    #[arg(long)]
+    pub tractor: Option<PathBuf>,
+    /// Steering-unit model instead of the tractor's `base`.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Peak torque of the baseline, e.g. "3.2 N·m": the loop is also drawn normalised by it.
+    #[arg(long)]
+    pub baseline_peak: Option<String>,
+}
+
+/// The tractor file to use (see the module doc).
+fn tractor_path(args: &Args, manoeuvre: &Manoeuvre) -> Result<PathBuf, String> {
+    if let Some(t) = &args.tractor {
+        return Ok(t.clone());
+    }
+    if let Some(t) = &manoeuvre.tractor {
+        return Ok(t.clone());
+    }
+    let folder = args.input.parent().unwrap_or(Path::new("."));
+    let guess = folder.join("../models/tractor.toml");
+    if guess.is_file() {
+        Ok(guess)
+    } else {
+        Err(format!(
+            "{}: the manoeuvre names no tractor and {} does not exist: pass --tractor FILE or add `tractor = \"path/to/tractor.toml\"` to the manoeuvre",
+            args.input.display(),
+            guess.display()
+        ))
+    }
+}
+
+/// Parse `--baseline-peak` ("3.2 N·m") to N·m.
+fn baseline_peak(text: &str) -> Result<f64, String> {
+    let v = Quantity::Text(text.to_string())
+        .si(Kind::Torque, Path::new("--baseline-peak"), "value")
+        .map_err(|e| e.to_string())?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "--baseline-peak: \"{text}\" must be a positive torque, e.g. \"3.2 N·m\""
+        ))
+    }
 }
 
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    Err(format!(
-        "{}: `steer run` is not built yet (issue 6)",
-        args.input.display()
-    ))
+    // check every input before the run, so a typo costs no simulation
+    let baseline = args
+        .baseline_peak
+        .as_deref()
+        .map(baseline_peak)
+        .transpose()?;
+    let manoeuvre = Manoeuvre::load(&args.input).map_err(|e| e.to_string())?;
+    let tractor_file = tractor_path(&args, &manoeuvre)?;
+    let tractor = TractorConfig::load(&tractor_file).map_err(|e| e.to_string())?;
+    let model_file = args.model.clone().unwrap_or_else(|| tractor.base.clone());
+    // A geometry edit (valve parameter file, a new STL) makes the tables stale: rebuild them
+    // through the geometry library before the model loads them.
+    let fresh = ensure_tables_fresh_report(&model_file).map_err(|e| e.to_string())?;
+    for note in &fresh.notes {
+        eprintln!("steer run: {note}");
+    }
+    for file in &fresh.regenerated {
+        eprintln!("steer run: regenerated {}", file.display());
+    }
+    let model = Model::load(&model_file).map_err(|e| e.to_string())?;
+    if args.out.is_file() {
+        return Err(format!(
+            "{}: --out must be a folder, and this is a file",
+            args.out.display()
+        ));
+    }
+    let result = run_manoeuvre(&model, &tractor, &manoeuvre).map_err(|e| {
+        format!(
+            "{} on {} with {}: {e}",
+            args.input.display(),
+            tractor_file.display(),
+            model_file.display()
+        )
+    })?;
+    write_outputs(&result, &args.out, baseline).map_err(|e| e.to_string())?;
+    let s = &result.summary;
+    println!(
+        "{}: {:.1} s simulated in {:.3} s ({:.0}× real time), {} steps",
+        args.input.display(),
+        s.duration_s,
+        s.wall_time_s,
+        s.real_time_factor,
+        s.solver.steps
+    );
+    println!(
+        "  peak torque {:+.3} / {:+.3} N·m, loop area {:.3} J per cycle, wheels up to {:.2}° / {:.2}°",
+        s.peak_torque_positive_Nm,
+        s.peak_torque_negative_Nm,
+        s.loop_area_J_per_cycle,
+        s.max_wheel_angle_deg[0],
+        s.max_wheel_angle_deg[1]
+    );
+    for r in &s.reversals {
+        println!(
+            "  reversal at {:.2} s, {:+.1}°: step {:+.3} N·m, sign change {}",
+            r.time_s,
+            r.angle_deg,
+            r.torque_step_Nm,
+            match (r.sign_change_angle_deg, r.sign_change_travel_deg) {
+                (Some(a), Some(d)) => format!("at {a:+.1}° ({d:.1}° after the reversal)"),
+                _ => "none before the next reversal".to_string(),
+            }
+        );
+    }
+    if let Some(e) = &s.emergency {
+        println!(
+            "  emergency: {:.1} N·m at {:.1} bar across the cylinders ({:.1} bar across the {:.1} cm³/rev set); Δp·V/(2π) = {:.1} N·m (cylinders), {:.1} N·m (orbit)",
+            e.torque_Nm,
+            e.cylinder_dp_bar,
+            e.orbit_dp_bar,
+            e.displacement_cm3_per_rev,
+            e.ideal_torque_cylinder_Nm,
+            e.ideal_torque_orbit_Nm
+        );
+    }
+    println!(
+        "  balances: volume {:.1e}, energy {:.1e}; written to {}",
+        s.volume_balance.relative_error,
+        s.energy_balance.relative_error,
+        args.out.display()
+    );
+    Ok(())
 }

@@ -7,6 +7,7 @@
 //!   checks, and the noise band.
 //! * [`interface_outline`]: snapping the interface onto its cylinder, and the opening
 //!   outlines on a slicing cylinder, with the places where they are ambiguous.
+//! * [`rim_fit`]: in-plane denoising of opening outlines by line and arc primitives.
 //! * [`health`]: the mesh-health report (size, unit, holes, non-manifold edges, duplicates,
 //!   degenerate triangles, self-intersections).
 //! * [`scanlike`]: scan-like versions of clean meshes (density, noise, holes, rigid motion).
@@ -20,6 +21,7 @@ pub mod grid_tube;
 pub mod health;
 pub mod interface_outline;
 pub mod prng;
+pub mod rim_fit;
 pub mod scanlike;
 pub mod unrolled;
 pub mod valve_frame;

@@ -10,6 +10,10 @@
 //! reference = [1.0, 0.0, 0.0]      # optional: direction of θ = 0 (any, if omitted)
 //! # or, instead of the [axis] table, before the first table: axis = "fit" (the valve frame
 //! # is fitted from the meshes: see `table::flow_table`)
+//! # optional, before the first table: the angular zero from a stated feature: the edge
+//! # where this connection opens or closes nearest to the meshes' own relative position is
+//! # put at `edge` in the table (else the zero is the meshes' relative position)
+//! # zero = { connection = "P-LG", edge = "-2.5 deg" }
 //! [[port]]                         # one housing groove (band); repeat a name for a port with several
 //! name = "P"
 //! z_min = "28 mm"                  # axial band measured along the axis from origin
@@ -33,6 +37,8 @@ struct RawManifest {
     slice_depth: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     description: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    zero: Option<RawZero>,
     axis: RawAxisDecl,
     port: Vec<RawPort>,
 }
@@ -52,6 +58,23 @@ struct RawAxis {
     direction: [f64; 3],
     #[serde(default, skip_serializing_if = "Option::is_none")]
     reference: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawZero {
+    connection: String,
+    edge: String,
+}
+
+/// The angular zero from a stated feature: the relative angle (as meshed) where
+/// `connection` opens or closes nearest to 0 is put at `edge` in the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureZero {
+    /// Connection name, e.g. "P-LG".
+    pub connection: String,
+    /// Table angle of that edge, radians.
+    pub edge: f64,
 }
 
 #[derive(Debug, Deserialize, Serialize)]
@@ -84,6 +107,9 @@ pub struct Manifest {
     /// `axis = "fit"`: the axis is fitted from the meshes (origin, direction and reference
     /// above are then the identity and unused).
     pub fit_axis: bool,
+    /// The angular zero from a stated feature (`zero = { connection, edge }`); `None`: the
+    /// zero is the meshes' own relative position.
+    pub zero: Option<FeatureZero>,
 }
 
 /// Name of the tank (the spool bore).
@@ -227,6 +253,29 @@ impl Manifest {
         if ports.is_empty() {
             return Err(cfg("port", "declare at least one [[port]]".into()));
         }
+        let zero = match &raw.zero {
+            None => None,
+            Some(z) => {
+                let edge = super::units::parse_angle(&z.edge).map_err(|m| cfg("zero.edge", m))?;
+                let ok = z.connection.split_once('-').is_some_and(|(a, b)| {
+                    let known = |n: &str| n == TANK || ports.iter().any(|p| p.name == n);
+                    known(a) && known(b) && a != b
+                });
+                if !ok {
+                    return Err(cfg(
+                        "zero.connection",
+                        format!(
+                            "'{}' is not a connection 'A-B' of two declared ports (or T)",
+                            z.connection
+                        ),
+                    ));
+                }
+                Some(FeatureZero {
+                    connection: z.connection.clone(),
+                    edge,
+                })
+            }
+        };
         Ok(Manifest {
             unit,
             interface_radius,
@@ -237,6 +286,7 @@ impl Manifest {
             ports,
             description: raw.description.unwrap_or_default(),
             fit_axis,
+            zero,
         })
     }
 
@@ -259,6 +309,10 @@ impl Manifest {
             interface_radius: mm(self.interface_radius),
             slice_depth: Some(mm(self.slice_depth)),
             description: (!self.description.is_empty()).then(|| self.description.clone()),
+            zero: self.zero.as_ref().map(|z| RawZero {
+                connection: z.connection.clone(),
+                edge: format!("{} deg", fmt_num(z.edge.to_degrees())),
+            }),
             axis: if self.fit_axis {
                 RawAxisDecl::Fit("fit".into())
             } else {

@@ -24,6 +24,10 @@ pub struct SynthOptions {
     pub min_triangles: Option<usize>,
     /// Also write OBJ files (binary STL is always written).
     pub write_obj: bool,
+    /// Largest vertex spacing along the straight axial sides of grooves and slots, metres
+    /// (`None`: corners only, as a CAD export). Scan-like test meshes set it, so that every
+    /// opening rim is sampled about as densely as a scan samples it.
+    pub rim_spacing: Option<f64>,
 }
 
 /// The generated parts, coordinates in millimetres.
@@ -107,6 +111,7 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
         r_ref: p.interface_radius,
         chord_error,
         min_meridians: 0,
+        rim_spacing: opts.rim_spacing.unwrap_or(0.0),
     };
     let sleeve_spec = TubeSpec {
         r_in: p.interface_radius,
@@ -116,6 +121,7 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
         r_ref: p.interface_radius,
         chord_error,
         min_meridians: 0,
+        rim_spacing: opts.rim_spacing.unwrap_or(0.0),
     };
     let build = |spec: &TubeSpec, cuts: &[Cut]| -> Result<Mesh> {
         let mut spec = spec.clone();
@@ -146,6 +152,7 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
         ports: p.ports.clone(),
         description: p.description.clone(),
         fit_axis: false,
+        zero: None,
     };
     Ok(ReferenceValve {
         spool,

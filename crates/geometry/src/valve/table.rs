@@ -89,26 +89,185 @@ pub struct FrameReport {
     pub slice_depth_mm: f64,
     /// Interface vertices snapped onto the fitted cylinders (spool, sleeve).
     pub snapped_vertices: (usize, usize),
+    /// The opening outlines' in-plane denoising (fitted frame only, `scan::rim_fit`).
+    pub outline_fit: Option<OutlineFitReport>,
+    /// The angular zero from a stated feature (manifest `zero`), if one was asked for.
+    pub zero: Option<ZeroReport>,
+}
+
+/// Where the stated feature of the manifest's `zero` was found.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ZeroReport {
+    /// The connection whose edge fixes the zero.
+    pub connection: String,
+    /// The table angle asked for that edge, degrees.
+    pub edge_deg: f64,
+    /// Where the edge lies at the meshes' own relative position, degrees.
+    pub found_at_deg: f64,
+    /// Added to every table angle to get the meshes' relative angle, degrees.
+    pub shift_deg: f64,
+}
+
+/// The shift that puts the open/closed edge of `z.connection` nearest to the meshes' own
+/// relative position at `z.edge`: searched outward from 0 in 0.02° steps, then bisected to
+/// 1e-9 rad.
+fn feature_zero(
+    z: &super::manifest::FeatureZero,
+    r_unroll: f64,
+    spool: &[SpoolOpening],
+    sleeve: &[SleeveOpening],
+    names: &[String],
+    manifest_path: &Path,
+) -> Result<ZeroReport> {
+    let n = names.len();
+    let index = |p: &str| {
+        if p == TANK {
+            Some(n)
+        } else {
+            names.iter().position(|x| x == p)
+        }
+    };
+    let bad = |message: String| GeometryError::Config {
+        path: manifest_path.into(),
+        field: "zero.connection".into(),
+        message,
+    };
+    let (a, b) = z
+        .connection
+        .split_once('-')
+        .and_then(|(a, b)| Some((index(a)?, index(b)?)))
+        .ok_or_else(|| bad(format!("'{}' names an unknown port", z.connection)))?;
+    let key = (a.min(b), a.max(b));
+    let open = |phi: f64| {
+        super::flow_area::passages_at(phi, r_unroll, spool, sleeve, n)
+            .get(&key)
+            .is_some_and(|p| p.area > 0.0)
+    };
+    let step = 0.02f64.to_radians();
+    let mut found = None;
+    'search: for k in 0..3000 {
+        for sign in [1.0, -1.0] {
+            let (p0, p1) = (sign * k as f64 * step, sign * (k + 1) as f64 * step);
+            if open(p0) != open(p1) {
+                let (mut lo, mut hi) = (p0, p1);
+                let o0 = open(lo);
+                while (hi - lo).abs() > 1e-9 {
+                    let mid = 0.5 * (lo + hi);
+                    if open(mid) == o0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                found = Some(0.5 * (lo + hi));
+                break 'search;
+            }
+        }
+    }
+    let at = found.ok_or_else(|| {
+        bad(format!(
+            "{} neither opens nor closes within ±60° of the meshes' relative position: name a              connection that has an edge",
+            z.connection
+        ))
+    })?;
+    Ok(ZeroReport {
+        connection: z.connection.clone(),
+        edge_deg: z.edge.to_degrees(),
+        found_at_deg: at.to_degrees(),
+        shift_deg: (at - z.edge).to_degrees(),
+    })
+}
+
+/// What the in-plane denoising of the opening outlines did (fitted frame).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct OutlineFitReport {
+    /// Line and arc primitives fitted over all openings (spool, sleeve).
+    pub primitives: (usize, usize),
+    /// Largest RMS distance of an opening's outline points from its primitives, µm (spool,
+    /// sleeve): about the in-plane noise of the rims.
+    pub worst_residual_um: (f64, f64),
+    /// Largest noise σ an outline's segmentation used, µm (spool, sleeve): the outline's own
+    /// in-plane noise, or the fitted surface noise if larger.
+    pub sigma_um: (f64, f64),
+    /// Outline points outside the tolerance band (4σ) of their primitive (spool, sleeve).
+    pub outliers: (usize, usize),
+    /// Openings whose fit moved the area by more than 2σ·perimeter and kept their raw
+    /// outline instead (spool, sleeve).
+    pub kept_raw: (usize, usize),
+    /// Openings whose fitted outline is not convex (spool, sleeve): those overlaps take the
+    /// general polygon boolean instead of convex clipping.
+    pub non_convex: (usize, usize),
+}
+
+/// Replace every opening's outline by its fitted lines and arcs (`scan::rim_fit`); returns
+/// the primitives, the worst residual RMS (m) and the outliers.
+fn denoise_openings(
+    ops: Vec<super::openings::Opening>,
+    sigma: f64,
+    tol: f64,
+) -> (
+    Vec<super::openings::Opening>,
+    usize,
+    f64,
+    usize,
+    f64,
+    usize,
+    usize,
+) {
+    let fitted: Vec<_> = ops
+        .into_par_iter()
+        .map(|o| scan::rim_fit::fit_outline(&o.polygon, sigma))
+        .collect();
+    let prims = fitted.iter().map(|f| f.primitives.len()).sum();
+    let worst = fitted.iter().map(|f| f.residual_rms).fold(0.0, f64::max);
+    let out = fitted.iter().map(|f| f.outliers).sum();
+    let used = fitted.iter().map(|f| f.sigma).fold(0.0, f64::max);
+    let raw = fitted.iter().filter(|f| f.fell_back).count();
+    let ops: Vec<super::openings::Opening> = fitted
+        .into_iter()
+        // Points on a fitted line are collinear and drop out; an arc keeps a chord every
+        // √(8·r·tol) (the sweep clips fewer vertices).
+        .map(|f| super::openings::Opening::new(super::openings::simplify(&f.polygon, tol)))
+        .collect();
+    let non_convex = ops.iter().filter(|o| !is_convex(&o.polygon)).count();
+    (ops, prims, worst, out, used, raw, non_convex)
 }
 
 type Sliced = (Vec<super::openings::Opening>, usize);
 
-/// Both parts in the fitted frame (interfaces snapped in memory, metres), with the sleeve's
-/// openings. The fit fixes the axis line only: its sign is the one that puts a sleeve
-/// opening in every port band of the manifest (the bands are measured from the lower end of
-/// the sleeve's bore along the axis). Openings made ambiguous by a defect are an error.
-#[allow(clippy::too_many_arguments)]
-fn fitted_pair(
+/// One sense of the fitted axis: both parts snapped in that frame (metres), the sleeve's
+/// openings, and how well they fill the manifest's port bands.
+struct SenseCandidate {
+    /// Sleeve openings whose centre lies in a port band.
+    score: usize,
+    /// Every port band holds a sleeve opening.
+    all: bool,
+    frame: FittedFrame,
+    spool: Mesh,
+    sleeve: Mesh,
+    snapped: (usize, usize),
+    sliced: Sliced,
+}
+
+impl SenseCandidate {
+    fn rank(&self) -> (bool, usize) {
+        (self.all, self.score)
+    }
+}
+
+/// Both senses of the fitted axis, each with both parts snapped (metres), checked for
+/// ambiguous openings and the sleeve sliced. The fit fixes the axis line only: its sign is
+/// the one that puts a sleeve opening in every port band of the manifest (the bands are
+/// measured from the lower end of the sleeve's bore along the axis). Computed once: a tie of
+/// the senses (symmetric bands) continues both from here rather than snapping again.
+fn sense_candidates(
     frame: &FittedFrame,
     paths: [&Path; 2],
     raw: [&Mesh; 2],
-    sha: [String; 2],
     manifest: &Manifest,
     depth: f64,
     tol: f64,
-    sense: Option<usize>,
-    warnings: &mut Vec<String>,
-) -> std::result::Result<(Part, Part, Sliced, FrameReport), Sense> {
+) -> Result<[SenseCandidate; 2]> {
     let unit = manifest.unit.metres;
     let [spool_path, sleeve_path] = paths;
     let flipped = {
@@ -118,18 +277,10 @@ fn fitted_pair(
         fb.axial_range = (-fb.axial_range.1, -fb.axial_range.0);
         scan::valve_frame_from_fits(spool_path, fs, sleeve_path, fb, &FrameHint::default())?
     };
-    // (score, every band found, frame, spool, sleeve, snapped counts, sleeve openings)
-    type Candidate = (usize, bool, FittedFrame, Mesh, Mesh, (usize, usize), Sliced);
-    let mut best: Option<Candidate> = None;
-    let mut tie = false;
-    for (k, f) in [*frame, flipped].iter().enumerate() {
-        if sense.is_some_and(|want| want != k) {
-            continue;
-        }
+    let candidate = |f: &FittedFrame| -> Result<SenseCandidate> {
         let (mut s, mut b, ns, nb) = scan::snapped_pair_in_frame(f, raw[0], raw[1]);
-        if k == 0 || sense.is_some() {
-            check_ambiguities(&s, &b, f, [spool_path, sleeve_path], depth / unit)?;
-        }
+        // Both senses are checked: either may be the one used, or both (a tie).
+        check_ambiguities(&s, &b, f, [spool_path, sleeve_path], depth / unit)?;
         s.transform(|p| p.map(|c| c * unit));
         b.transform(|p| p.map(|c| c * unit));
         let sliced = openings(
@@ -147,27 +298,36 @@ fn fitted_pair(
                 .iter()
                 .any(|o| (p.z_min..=p.z_max).contains(&o.centre()[1]))
         });
-        let better = match &best {
-            None => true,
-            Some((bs, ball, ..)) => {
-                if (all, score) == (*ball, *bs) {
-                    tie = true;
-                }
-                (all, score) > (*ball, *bs)
-            }
-        };
-        if better {
-            best = Some((score, all, *f, s, b, (ns, nb), sliced));
-        }
-    }
-    let (_, _, f, s, b, snapped, sliced) = best.expect("two candidates");
-    if tie {
-        return Err(Sense::Tie);
-    }
+        Ok(SenseCandidate {
+            score,
+            all,
+            frame: *f,
+            spool: s,
+            sleeve: b,
+            snapped: (ns, nb),
+            sliced,
+        })
+    };
+    let first = candidate(frame)?;
+    let second = candidate(&flipped)?;
+    Ok([first, second])
+}
+
+/// The parts of one sense checked on their own, with the sleeve's openings and the frame
+/// report.
+fn fitted_pair(
+    c: SenseCandidate,
+    paths: [&Path; 2],
+    sha: [String; 2],
+    manifest: &Manifest,
+    depth: f64,
+    warnings: &mut Vec<String>,
+) -> Result<(Part, Part, Sliced, FrameReport)> {
+    let [spool_path, sleeve_path] = paths;
     let spool = Part::in_frame(
         spool_path,
         Role::Spool,
-        s,
+        c.spool,
         sha[0].clone(),
         manifest,
         warnings,
@@ -175,20 +335,22 @@ fn fitted_pair(
     let sleeve = Part::in_frame(
         sleeve_path,
         Role::Sleeve,
-        b,
+        c.sleeve,
         sha[1].clone(),
         manifest,
         warnings,
     )?;
     let report = FrameReport {
         used: "fitted",
-        fitted: Some(f),
+        fitted: Some(c.frame),
         axis_sign: "the sense that puts a sleeve opening in every port band (origin at the \
                     lower end of the sleeve bore, angular zero along the file's x axis)",
         slice_depth_mm: depth * 1e3,
-        snapped_vertices: snapped,
+        snapped_vertices: c.snapped,
+        outline_fit: None,
+        zero: None,
     };
-    Ok((spool, sleeve, sliced, report))
+    Ok((spool, sleeve, c.sliced, report))
 }
 
 /// An opening edge crossed by a hole or a non-manifold seam cannot be followed: an error
@@ -274,51 +436,58 @@ pub fn flow_table(
     manifest_path: &Path,
     opts: &SweepOptions,
 ) -> Result<FlowTable> {
-    match flow_table_sensed(spool_path, sleeve_path, manifest_path, opts, None) {
-        Err(Sense::Tie) => {
-            let a = flow_table_sensed(spool_path, sleeve_path, manifest_path, opts, Some(0))
-                .map_err(Sense::into_error)?;
-            let b = flow_table_sensed(spool_path, sleeve_path, manifest_path, opts, Some(1))
-                .map_err(Sense::into_error)?;
-            match tables_differ(&a, &b) {
-                None => {
-                    let mut a = a;
-                    a.frame.axis_sign = "either sense: the port bands are symmetric and both \
-                                         senses give the same table (mirror-symmetric valve)";
-                    Ok(a)
-                }
-                Some(why) => Err(GeometryError::InvalidGeometry {
-                    path: manifest_path.into(),
-                    message: format!(
-                        "axis = \"fit\": both senses of the fitted axis put the sleeve's \
-                         openings into the port bands, and they give different tables ({why}). \
-                         Declare the [axis] table (origin, direction) in the manifest."
-                    ),
-                }),
-            }
-        }
-        r => r.map_err(Sense::into_error),
+    let phase = profiler();
+    let inputs = read_inputs(spool_path, sleeve_path, manifest_path, opts, &phase)?;
+    let sensed = |candidate| {
+        flow_table_sensed(
+            &inputs,
+            spool_path,
+            sleeve_path,
+            manifest_path,
+            opts,
+            candidate,
+            &phase,
+        )
+    };
+    let frame = match inputs.fit {
+        Some(f) if inputs.manifest.fit_axis => f,
+        _ => return sensed(None),
+    };
+    let [first, second] = sense_candidates(
+        &frame,
+        [spool_path, sleeve_path],
+        [&inputs.spool_raw, &inputs.sleeve_raw],
+        &inputs.manifest,
+        slice_depth(&inputs),
+        opts.simplify_tol,
+    )?;
+    phase("both axis senses: snapped, ambiguity checks, sleeve sliced");
+    if first.rank() != second.rank() {
+        let best = if second.rank() > first.rank() {
+            second
+        } else {
+            first
+        };
+        return sensed(Some(best));
     }
-}
-
-/// A table computation that may stop because the sense of a fitted axis is undecided.
-enum Sense {
-    Tie,
-    Error(GeometryError),
-}
-
-impl Sense {
-    fn into_error(self) -> GeometryError {
-        match self {
-            Sense::Error(e) => e,
-            Sense::Tie => unreachable!("the sense is forced"),
+    // Both senses put the sleeve's openings into the bands: both tables, which must agree.
+    let a = sensed(Some(first))?;
+    let b = sensed(Some(second))?;
+    match tables_differ(&a, &b) {
+        None => {
+            let mut a = a;
+            a.frame.axis_sign = "either sense: the port bands are symmetric and both \
+                                 senses give the same table (mirror-symmetric valve)";
+            Ok(a)
         }
-    }
-}
-
-impl From<GeometryError> for Sense {
-    fn from(e: GeometryError) -> Self {
-        Sense::Error(e)
+        Some(why) => Err(GeometryError::InvalidGeometry {
+            path: manifest_path.into(),
+            message: format!(
+                "axis = \"fit\": both senses of the fitted axis put the sleeve's \
+                 openings into the port bands, and they give different tables ({why}). \
+                 Declare the [axis] table (origin, direction) in the manifest."
+            ),
+        }),
     }
 }
 
@@ -367,24 +536,27 @@ fn tables_differ(a: &FlowTable, b: &FlowTable) -> Option<String> {
     None
 }
 
-fn flow_table_sensed(
+/// What every sense of a table shares: the manifest, the angles, both meshes as read (and
+/// their hashes) and the fitted frame. Read once: a tie of the axis senses computes two
+/// tables from the same inputs.
+struct Inputs {
+    manifest: Manifest,
+    angle_list: Vec<f64>,
+    spool_raw: Mesh,
+    spool_sha: String,
+    sleeve_raw: Mesh,
+    sleeve_sha: String,
+    fit: Option<FittedFrame>,
+    warnings: Vec<String>,
+}
+
+fn read_inputs(
     spool_path: &Path,
     sleeve_path: &Path,
     manifest_path: &Path,
     opts: &SweepOptions,
-    sense: Option<usize>,
-) -> std::result::Result<FlowTable, Sense> {
-    // FLOWAREAS_PROFILE=1 prints the time of each phase to stderr (for benchmarks).
-    let profile = std::env::var_os("FLOWAREAS_PROFILE").is_some();
-    let t0 = std::time::Instant::now();
-    let phase = |name: &str| {
-        if profile {
-            eprintln!(
-                "profile: {name} done at {:.3} s",
-                t0.elapsed().as_secs_f64()
-            );
-        }
-    };
+    phase: &dyn Fn(&str),
+) -> Result<Inputs> {
     let manifest = Manifest::read(manifest_path)?;
     let angle_list = angles(opts.step_deg, opts.range_deg).map_err(|m| GeometryError::Config {
         path: manifest_path.into(),
@@ -398,8 +570,6 @@ fn flow_table_sensed(
     let ((spool_raw, spool_sha), (sleeve_raw, sleeve_sha)) = (spool_read?, sleeve_read?);
     phase("read");
     let mut warnings = Vec::new();
-    let r_i = manifest.interface_radius;
-    let unit = manifest.unit.metres;
     let hint = if manifest.fit_axis {
         FrameHint::default()
     } else {
@@ -422,43 +592,89 @@ fn flow_table_sensed(
             ));
             None
         }
-        Err(e) => return Err(e.into()),
+        Err(e) => return Err(e),
     };
+    phase("frame fit");
+    Ok(Inputs {
+        manifest,
+        angle_list,
+        spool_raw,
+        spool_sha,
+        sleeve_raw,
+        sleeve_sha,
+        fit,
+        warnings,
+    })
+}
+
+/// FLOWAREAS_PROFILE=1 prints the time of each phase to stderr (for benchmarks).
+fn profiler() -> impl Fn(&str) {
+    let profile = std::env::var_os("FLOWAREAS_PROFILE").is_some();
+    let t0 = std::time::Instant::now();
+    move |name: &str| {
+        if profile {
+            eprintln!(
+                "profile: {name} done at {:.3} s",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
+
+/// The slice must not meet the noise of the interface surfaces: it goes at least the noise
+/// band (6σ) inside each wall. Snapped interfaces (fitted frame) would not need it, but it
+/// costs nothing measurable there (LG-L at σ = 20 µm: 3.78 % instead of 3.66 %, same timing)
+/// and keeps one rule for both frames. The manifest's depth, or the band if larger.
+fn slice_depth(inputs: &Inputs) -> f64 {
+    let m = &inputs.manifest;
+    match inputs.fit {
+        Some(f) => m.slice_depth.max(f.band * m.unit.metres),
+        None => m.slice_depth,
+    }
+}
+
+fn flow_table_sensed(
+    inputs: &Inputs,
+    spool_path: &Path,
+    sleeve_path: &Path,
+    manifest_path: &Path,
+    opts: &SweepOptions,
+    candidate: Option<SenseCandidate>,
+    phase: &dyn Fn(&str),
+) -> Result<FlowTable> {
+    let manifest = &inputs.manifest;
+    let angle_list = inputs.angle_list.clone();
+    let (spool_raw, sleeve_raw) = (&inputs.spool_raw, &inputs.sleeve_raw);
+    let (spool_sha, sleeve_sha) = (inputs.spool_sha.clone(), inputs.sleeve_sha.clone());
+    let mut warnings = inputs.warnings.clone();
+    let r_i = manifest.interface_radius;
+    let unit = manifest.unit.metres;
+    let fit = inputs.fit;
     let fitted = fit.map(|f| FittedRadii {
         spool: f.radius_spool * unit,
         bore: f.radius_bore * unit,
         sigma_spool: f.spool.sigma * unit,
         sigma_bore: f.sleeve.sigma * unit,
     });
-    // The slice must not meet the noise of the interface surfaces: it goes at least the
-    // noise band (6σ) inside each wall. Snapped interfaces (fitted frame) would not need
-    // it, but it costs nothing measurable there (LG-L at σ = 20 µm: 3.78 % instead of
-    // 3.66 %, same timing) and keeps one rule for both frames.
-    let depth = match fit {
-        Some(f) => manifest.slice_depth.max(f.band * unit),
-        None => manifest.slice_depth,
-    };
-    let (spool, sleeve, frame_report, sleeve_sliced) = match fit {
-        Some(frame) if manifest.fit_axis => {
+    let depth = slice_depth(inputs);
+    let (spool, sleeve, frame_report, sleeve_sliced) = match candidate {
+        Some(c) => {
             let (spool, sleeve, sliced, report) = fitted_pair(
-                &frame,
+                c,
                 [spool_path, sleeve_path],
-                [&spool_raw, &sleeve_raw],
                 [spool_sha, sleeve_sha],
-                &manifest,
+                manifest,
                 depth,
-                opts.simplify_tol,
-                sense,
                 &mut warnings,
             )?;
             (spool, sleeve, report, Some(sliced))
         }
-        _ => {
+        None => {
             let to_frame = manifest.to_valve_frame();
             let mut parts = Vec::new();
             for (mut mesh, sha, path, role) in [
-                (spool_raw, spool_sha, spool_path, Role::Spool),
-                (sleeve_raw, sleeve_sha, sleeve_path, Role::Sleeve),
+                (spool_raw.clone(), spool_sha, spool_path, Role::Spool),
+                (sleeve_raw.clone(), sleeve_sha, sleeve_path, Role::Sleeve),
             ] {
                 mesh.vertices.par_iter_mut().for_each(|v| *v = to_frame(*v));
                 parts.push(Part::in_frame(
@@ -466,7 +682,7 @@ fn flow_table_sensed(
                     role,
                     mesh,
                     sha,
-                    &manifest,
+                    manifest,
                     &mut warnings,
                 )?);
             }
@@ -478,12 +694,14 @@ fn flow_table_sensed(
                 axis_sign: "declared by the manifest",
                 slice_depth_mm: depth * 1e3,
                 snapped_vertices: (0, 0),
+                outline_fit: None,
+                zero: None,
             };
             (spool, sleeve, report, None)
         }
     };
     phase("read, frame, closedness and axis checks");
-    check_pair_with(&spool, &sleeve, &manifest, fitted, depth)?;
+    check_pair_with(&spool, &sleeve, manifest, fitted, depth)?;
     // Fitted frame: slice just outside the fitted (snapped) surfaces; declared frame: around
     // the manifest's interface radius.
     let (s_sleeve, s_spool) = match (manifest.fit_axis, fitted) {
@@ -498,6 +716,27 @@ fn flow_table_sensed(
         || openings(&spool.mesh, s_spool, r_i, opts.simplify_tol, spool_path),
     );
     let ((sleeve_ops, sleeve_around), (spool_ops, spool_around)) = (sl?, sp?);
+    // A scan's rims are ragged by its in-plane noise (snapping removed the radial part): in
+    // the fitted frame every outline is replaced by its least-squares lines and arcs.
+    let (sleeve_ops, spool_ops, mut frame_report) = match (manifest.fit_axis, fitted) {
+        (true, Some(f)) => {
+            let ((b_ops, bp, bw, bo, bs, br, bc), (s_ops, sp, sw, so, ss, sr, sc)) = rayon::join(
+                || denoise_openings(sleeve_ops, f.sigma_bore, opts.simplify_tol),
+                || denoise_openings(spool_ops, f.sigma_spool, opts.simplify_tol),
+            );
+            let mut report = frame_report;
+            report.outline_fit = Some(OutlineFitReport {
+                primitives: (sp, bp),
+                worst_residual_um: (sw * 1e6, bw * 1e6),
+                sigma_um: (ss * 1e6, bs * 1e6),
+                outliers: (so, bo),
+                kept_raw: (sr, br),
+                non_convex: (sc, bc),
+            });
+            (b_ops, s_ops, report)
+        }
+        _ => (sleeve_ops, spool_ops, frame_report),
+    };
     phase("pair check and slicing");
     for (n, role, path) in [
         (sleeve_around, "sleeve", sleeve_path),
@@ -542,7 +781,7 @@ fn flow_table_sensed(
             z >= b.z_min && z <= b.z_max
         });
         if !found {
-            return Err(Sense::Error(GeometryError::InvalidGeometry {
+            return Err(GeometryError::InvalidGeometry {
                 path: manifest_path.into(),
                 message: format!(
                     "port '{}' (band z {:.3} .. {:.3} mm) has no sleeve opening in its band: \
@@ -551,7 +790,7 @@ fn flow_table_sensed(
                     b.z_min * 1e3,
                     b.z_max * 1e3
                 ),
-            }));
+            });
         }
     }
     let mut per_port = vec![0usize; names.len()];
@@ -569,13 +808,23 @@ fn flow_table_sensed(
         })
         .collect();
     if spool_open.is_empty() {
-        return Err(Sense::Error(GeometryError::InvalidGeometry {
+        return Err(GeometryError::InvalidGeometry {
             path: spool_path.into(),
             message: "the spool has no opening (groove or drilling) at the interface".into(),
-        }));
+        });
     }
     phase("ports and tank rays");
-    let radians: Vec<f64> = angle_list.iter().map(|a| a.to_radians()).collect();
+    // The angular zero: the meshes' relative position, or a stated feature's edge.
+    let shift = match &manifest.zero {
+        None => 0.0,
+        Some(z) => {
+            let r = feature_zero(z, r_i, &spool_open, &sleeve_open, &names, manifest_path)?;
+            let s = r.shift_deg.to_radians();
+            frame_report.zero = Some(r);
+            s
+        }
+    };
+    let radians: Vec<f64> = angle_list.iter().map(|a| a.to_radians() + shift).collect();
     let n = names.len();
     let sweep = sweep(&radians, r_i, &spool_open, &sleeve_open, n);
     phase("sweep");

@@ -86,6 +86,11 @@ pub struct TubeSpec {
     pub chord_error: f64,
     /// At least this many uniform meridians (0: from the chord error alone).
     pub min_meridians: usize,
+    /// Largest spacing of the vertices along the axial sides of rectangular cuts, metres
+    /// (0: only their corners). A CAD export needs no vertex along a straight side; a scan
+    /// samples every rim densely, and the scan-like test meshes need that density to show
+    /// what the tool does with a scan's noise (`docs/scan.md`).
+    pub rim_spacing: f64,
 }
 
 /// Number of sides of the polygon approximating a circle of radius `a` within `chord_error`.
@@ -280,6 +285,20 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
         }
     }
 
+    // Vertices along the axial sides of rectangles (z strictly between the corners), shared
+    // by the land beside the side, the wall and (grooves) the bottom.
+    let rim_grid = |k: usize, i: usize| -> Vec<f64> {
+        let side = i == cl[k].first || i == cl[k].last;
+        if spec.rim_spacing <= 0.0 || !side || !matches!(cuts[k].footprint, Footprint::Rect { .. })
+        {
+            return Vec::new();
+        }
+        let (lo, hi) = zr(k, i);
+        let n = ((hi - lo) / spec.rim_spacing).ceil().max(1.0) as usize;
+        (1..n)
+            .map(|m| lo + (hi - lo) * m as f64 / n as f64)
+            .collect()
+    };
     let mut b = Builder {
         lines: &lines,
         radii: &radii_levels,
@@ -294,6 +313,7 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
                 let (lo, hi) = zr(k, i);
                 v.push(lo);
                 v.push(hi);
+                v.extend(rim_grid(k, i));
             }
         }
         v.sort_by(f64::total_cmp);
@@ -348,8 +368,14 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
         for &k in &active {
             if !cl[k].through {
                 let (l, r) = (zr(k, i), zr(k, j));
-                let left = dedup2(l);
-                let right = dedup2(r);
+                let with_rim = |p: (f64, f64), line: usize| {
+                    let mut v = dedup2(p);
+                    v.extend(rim_grid(k, line));
+                    v.sort_by(f64::total_cmp);
+                    v
+                };
+                let left = with_rim(l, i);
+                let right = with_rim(r, j);
                 b.zip(i, ta, &left, j, tb, &right, cl[k].level_bottom, true);
             }
         }
@@ -368,14 +394,16 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
         }
     }
     // Walls.
-    for c in &cl {
+    for (k, c) in cl.iter().enumerate() {
         let mut boundary: Vec<(usize, f64)> = Vec::new();
         for i in c.first..=c.last {
             boundary.push((i, c.z[i - c.first].0));
         }
+        boundary.extend(rim_grid(k, c.last).into_iter().map(|z| (c.last, z)));
         for i in (c.first..=c.last).rev() {
             boundary.push((i, c.z[i - c.first].1));
         }
+        boundary.extend(rim_grid(k, c.first).into_iter().rev().map(|z| (c.first, z)));
         boundary.dedup();
         if boundary.first() == boundary.last() {
             boundary.pop();
@@ -596,6 +624,7 @@ mod tests {
             r_ref: 17.5e-3,
             chord_error: 5e-6,
             min_meridians: 0,
+            rim_spacing: 0.0,
         }
     }
 
@@ -649,6 +678,16 @@ mod tests {
         ];
         let m = tube_mesh(&s, &cuts).unwrap();
         assert!(closed_and_oriented(&m));
+        // Rims sampled densely (scan-like test meshes): still closed, same solid.
+        let dense = TubeSpec {
+            rim_spacing: 0.3e-3,
+            ..s.clone()
+        };
+        let md = tube_mesh(&dense, &cuts).unwrap();
+        assert!(closed_and_oriented(&md));
+        assert!(md.vertices.len() > m.vertices.len() + 4 * 18);
+        let dv = (md.signed_volume() - m.signed_volume()).abs() / m.signed_volume();
+        assert!(dv < 1e-12, "{dv}");
         let plain = tube_mesh(&s, &[]).unwrap().signed_volume();
         // Radial extrusion: a footprint of area A at r_ref covers angle-area A/r_ref, so the
         // removed volume is (A / r_ref) · (r_b² − r_a²) / 2.

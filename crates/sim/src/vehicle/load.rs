@@ -13,7 +13,8 @@
 //! δ = (δ_L + δ_R)/2 → single track (β̇, ṙ, F_yf) → M_L, M_R (aligning moment at each wheel)
 //! dε/dt = pump law;  dx_pv/dt = priority law
 //! C_pl dp_pump/dt = Q_pump − Q_CF − Q_EF,   Q_CF = orifice((1−x_pv)A, p_pump − p_P)
-//! Q_EF = series(orifice(x_pv A), orifice(A_user)) to tank,  Q_pilot = orifice(A_pilot, p_P − p_LS)
+//! Q_EF = series(orifice(x_pv A), orifice(A_user)) to tank
+//! Q_pilot = orifice(A_pilot · s(p_P − p_LS), p_P − p_LS),  s = smooth step over 0.2 bar (check)
 //! ```
 //! (S = end-stop torque, T_kp = king-pin friction, J′ by a central difference of ρ(q): the
 //! ½J′q̇² term is what makes the work of the cylinders equal the change of kinetic energy.)
@@ -27,7 +28,7 @@
 use crate::components::friction::Friction;
 use crate::components::hydraulic_volume::{Fluid, HydraulicVolume};
 use crate::components::orifice::Orifice;
-use crate::real::{Real, c};
+use crate::real::{Real, c, smooth_step};
 use crate::vehicle::ackermann::AckermannLinkage;
 use crate::vehicle::cylinder::Cylinder;
 use crate::vehicle::end_stop::EndStop;
@@ -211,6 +212,9 @@ pub fn node_pressure_rate<T: Real>(
     q_in / cap
 }
 
+/// Pressure over which the pilot's check valve opens (Pa).
+const PILOT_CHECK_WIDTH: f64 = 0.2e5;
+
 /// Central-difference step for J′(q) (rad).
 const DQ: f64 = 1e-5;
 
@@ -306,10 +310,15 @@ impl TractorLoad {
         let q_cf = self.orifice.flow(a_cf, dh, p_pl - ports.p_p);
         let q_excess = self.excess_flow(a_ef, p_pl - ports.p_tank);
         let pilot_dh = (4.0 * self.priority.pilot_area / std::f64::consts::PI).sqrt();
+        // The pilot line has a check valve (CF → LS only, smoothed over 0.2 bar). Without it,
+        // in emergency steering the working line's pressure, sensed through LS-L / LS-R, flowed
+        // back through the pilot into P and the small orbit set pumped most of its oil round
+        // R → LS → P → LG → RG → R instead of into the cylinder (8 of 10 cm³/s at 2.4 bar).
+        let dp_pilot = ports.p_p - ports.p_ls;
         let q_pilot = self.orifice.flow(
-            c::<T>(self.priority.pilot_area),
+            smooth_step(dp_pilot, PILOT_CHECK_WIDTH) * self.priority.pilot_area,
             c::<T>(pilot_dh),
-            ports.p_p - ports.p_ls,
+            dp_pilot,
         );
         dx[lidx::PUMP_LINE_PRESSURE] =
             self.lines

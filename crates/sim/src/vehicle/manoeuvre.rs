@@ -48,6 +48,7 @@ struct RawManoeuvre {
     duration: Quantity,
     engine_speed: Option<Quantity>,
     supply_off: Option<bool>,
+    tractor: Option<String>,
     wheel: RawWheel,
 }
 
@@ -137,6 +138,9 @@ pub struct Manoeuvre {
     pub engine_speed: f64,
     /// Emergency steering: pump stopped.
     pub supply_off: bool,
+    /// The tractor file the manoeuvre names (`tractor = "../models/tractor.toml"`, resolved
+    /// against the manoeuvre's folder), if it names one.
+    pub tractor: Option<PathBuf>,
     /// Wheel command.
     pub wheel: WheelCommand,
 }
@@ -282,6 +286,9 @@ impl Manoeuvre {
                 engine_speed
             },
             supply_off: raw.supply_off.unwrap_or(false),
+            tractor: raw
+                .tractor
+                .map(|t| path.parent().unwrap_or(Path::new(".")).join(t)),
             wheel,
         })
     }

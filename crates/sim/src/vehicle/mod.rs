@@ -14,4 +14,5 @@ pub mod loop_metrics;
 pub mod ls_pump;
 pub mod manoeuvre;
 pub mod priority_valve;
+pub mod run;
 pub mod single_track;

@@ -1,0 +1,172 @@
+//! Benchmark of the whole pipeline on a scan-like reference valve of at least N triangles
+//! per part (default 5 million; `SCAN_BENCH_TRIANGLES=...`): the reference valve with every
+//! opening rim sampled every 0.05 mm, refined by midpoint splits to N triangles (edges of
+//! about 0.5 mm on 0.05 mm wide strips), σ = 20 µm noise, two
+//! small holes away from the openings and a random rigid motion, with a manifest that says
+//! `axis = "fit"`. Times `valve::flow_table` (read, fit, snap, slice, outline fit, the
+//! 601-angle sweep of every connection) and `scan::check::check_meshes`.
+//!
+//! Generating the pair takes a while, so it is cached in `$CARGO_TARGET_DIR/scan-bench/`
+//! (or `target/scan-bench/`) and reused; the paths are printed so that the binaries can be
+//! timed on them too (`/usr/bin/time -v flowareas check ...`, `flowareas mesh ...`).
+//!
+//! Run: `cargo bench -p hydrosteer-geometry --bench scan_pipeline`.
+
+use hydrosteer_geometry::mesh::{read_mesh, write_stl};
+use hydrosteer_geometry::scan::check::{Role, check_meshes};
+use hydrosteer_geometry::scan::{FrameHint, PunchedHole, RigidMotion, ScanLikeOptions, scan_like};
+use hydrosteer_geometry::valve::{self, SweepOptions, SynthOptions, ValveParams};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let after = s.rsplit_once(')')?.1.to_string();
+            let f: Vec<&str> = after.split_whitespace().collect();
+            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+            Some(ticks / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+fn vm_hwm_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            let l = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+            l.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
+
+fn cache_dir(target: usize) -> PathBuf {
+    let base = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target"));
+    base.join(format!("scan-bench/valve_{target}"))
+}
+
+fn generate(dir: &Path, target: usize) {
+    let t = Instant::now();
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes/reference_valve.toml");
+    let params = ValveParams::read(&p).expect("reference parameters");
+    let v = valve::reference_valve(
+        &params,
+        &SynthOptions {
+            rim_spacing: Some(0.05e-3),
+            ..SynthOptions::default()
+        },
+    )
+    .expect("reference valve");
+    let holes = vec![
+        PunchedHole {
+            center: [0.0, 22.5, 3.0],
+            radius: 0.5,
+        },
+        PunchedHole {
+            center: [-22.5, 0.0, 55.0],
+            radius: 0.4,
+        },
+    ];
+    let motion = RigidMotion::random(31, 40.0);
+    // Midpoint refinement to at least `target` triangles: the largest edge (in steps of 7 %)
+    // that gets there.
+    let edge_for = |m: &hydrosteer_geometry::Mesh| {
+        let mut e: f64 = 1.0;
+        while hydrosteer_geometry::scan::scanlike::refine(m, e)
+            .triangles
+            .len()
+            < target
+        {
+            e *= 0.93;
+        }
+        e
+    };
+    let scan = |m: &hydrosteer_geometry::Mesh, seed| {
+        let max_edge = edge_for(m);
+        println!("max edge {max_edge:.3} mm");
+        let mut s = scan_like(
+            m,
+            &ScanLikeOptions {
+                max_edge,
+                noise_sigma: 0.020,
+                holes: holes.clone(),
+                seed,
+            },
+        );
+        motion.apply_to(&mut s);
+        s
+    };
+    let (s, b) = (scan(&v.spool, 1), scan(&v.sleeve, 2));
+    std::fs::create_dir_all(dir).expect("cache folder");
+    write_stl(&dir.join("spool.stl"), &s).expect("write");
+    write_stl(&dir.join("sleeve.stl"), &b).expect("write");
+    let mut m = v.manifest.clone();
+    m.fit_axis = true;
+    std::fs::write(dir.join("valve.manifest.toml"), m.to_toml()).expect("manifest");
+    println!(
+        "generated spool {} and sleeve {} triangles in {:.1} s",
+        s.triangles.len(),
+        b.triangles.len(),
+        t.elapsed().as_secs_f64()
+    );
+}
+
+fn main() {
+    let target: usize = std::env::var("SCAN_BENCH_TRIANGLES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5_000_000);
+    let dir = cache_dir(target);
+    let (ps, pb, pm) = (
+        dir.join("spool.stl"),
+        dir.join("sleeve.stl"),
+        dir.join("valve.manifest.toml"),
+    );
+    if !(ps.exists() && pb.exists() && pm.exists()) {
+        generate(&dir, target);
+    }
+    println!(
+        "pair: {} {} (manifest {})",
+        ps.display(),
+        pb.display(),
+        pm.display()
+    );
+    let time = |label: &str, f: &mut dyn FnMut()| {
+        let (t, c) = (Instant::now(), cpu_seconds());
+        f();
+        println!(
+            "{label:<52} wall {:>7.2} s  cpu {:>7.2} s  VmHWM {:>6.0} MB",
+            t.elapsed().as_secs_f64(),
+            cpu_seconds() - c,
+            vm_hwm_mb()
+        );
+    };
+    let mut sizes = (0, 0);
+    time("read both binary STL files", &mut || {
+        let (s, b) = (read_mesh(&ps).expect("read"), read_mesh(&pb).expect("read"));
+        sizes = (s.triangle_count(), b.triangle_count());
+    });
+    println!("  spool {} / sleeve {} triangles", sizes.0, sizes.1);
+    time("flow_table: 601 angles, every connection", &mut || {
+        let t = valve::flow_table(&ps, &pb, &pm, &SweepOptions::default()).expect("table");
+        println!(
+            "  {} connections, frame {}, outline fit {:?}",
+            t.connections.len(),
+            t.frame.used,
+            t.frame.outline_fit
+        );
+    });
+    time("check_meshes (read both + whole check)", &mut || {
+        let (s, b) = (read_mesh(&ps).expect("read"), read_mesh(&pb).expect("read"));
+        let r = check_meshes(
+            &[(ps.clone(), s, Role::Spool), (pb.clone(), b, Role::Sleeve)],
+            &FrameHint::default(),
+            Some("mm"),
+        );
+        println!("  usable: {}", r.usable);
+    });
+}

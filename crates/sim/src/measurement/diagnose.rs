@@ -1,0 +1,612 @@
+//! `diagnose`: which candidate effect the model is missing.
+//!
+//! Method. (1) Fit the baseline's free parameters (column Coulomb and viscous friction) to the
+//! campaign; what remains is the residual to explain. (2) Screen every candidate of the
+//! library: switch it on and probe each of its magnitudes at one typical scale, giving secant
+//! sensitivities of the weighted residuals (all probes of all candidates in one parallel
+//! batch); project the residual on the span of the baseline's sensitivities and the
+//! candidate's, keeping the candidate's magnitudes inside their bounds. The fraction of the
+//! residual's squared norm removed beyond what the baseline already removes is the
+//! candidate's explained fraction: this is the candidate's sensitivity orthogonalised against
+//! the baseline's. (3) Refit (Levenberg–Marquardt, baseline + candidate) the best screened
+//! candidates, since the effects are nonlinear; the refitted fraction replaces the screened
+//! one. (4) If the best candidate leaves residual well above the noise, repeat once with it
+//! included, to find a second missing effect.
+//!
+//! Confidence. The residuals are weighted by the noise, so a residual at noise level has a
+//! χ²/n of 1. A candidate explains the residual when it removes at least half of it and its
+//! BIC improves by more than 10; the verdict is *high* when in addition the residual left is
+//! within 2× the noise variance (χ²/n ≤ 2) and what it leaves is at most half of what the
+//! runner-up leaves; *medium* when it explains but one of those fails; otherwise the report
+//! states that no candidate explains the residual.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use crate::effects::Effects;
+use crate::error::SimError;
+use crate::measurement::campaign::Campaign;
+use crate::measurement::fit::{Criteria, Family, FitOptions, Fitted, uncertainties};
+use crate::measurement::lsq;
+use crate::measurement::parameters::{self, Free};
+use crate::measurement::regime::Direction;
+use crate::measurement::residuals::{Evaluator, Label};
+use crate::model::Model;
+
+/// What each effect is expected to leave in the data (physics.md section 4).
+pub fn expected_signature(name: &str) -> &'static str {
+    match name {
+        "spring_asymmetry" => {
+            "a direction-dependent torque step, the same at every speed and pressure"
+        }
+        "pressure_friction" => "torque offset and loop width growing with the load pressure",
+        "stiction" => "a reversal step of about twice the breakaway torque, a dip after breakaway",
+        "viscous_drag" => "a torque term linear in speed",
+        "leakage" => "more valve deflection (torque) as the pressure rises; creep",
+        "compliance" => "lost motion and a lag at the start of a stroke, softer at low pressure",
+        "backlash" => "a flat spot in the feedback at reversal",
+        "flow_torque" => "a stiffer-looking spring at high flow, growing with Q·sqrt(Δp)",
+        _ => "(not described)",
+    }
+}
+
+/// Diagnosis settings.
+#[derive(Debug, Clone, Copy)]
+pub struct DiagnoseOptions {
+    /// Fit settings (baseline and refits).
+    pub fit: FitOptions,
+    /// Candidates refitted after the screen.
+    pub refit: usize,
+    /// Levenberg–Marquardt iterations of a candidate refit.
+    pub refit_iterations: u64,
+    /// Search for a second effect when the first leaves χ²/n above this.
+    pub second_round_chi2: f64,
+}
+
+impl Default for DiagnoseOptions {
+    fn default() -> Self {
+        Self {
+            fit: FitOptions::default(),
+            refit: 2,
+            refit_iterations: 10,
+            second_round_chi2: 2.0,
+        }
+    }
+}
+
+/// How sure the diagnosis is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Confidence {
+    /// No candidate explains the residual (or there is none to explain).
+    None,
+    /// A candidate explains most of it, with reservations.
+    Medium,
+    /// A candidate explains it to noise level and clearly better than the others.
+    High,
+}
+
+impl Confidence {
+    /// Label.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Confidence::None => "none",
+            Confidence::Medium => "medium",
+            Confidence::High => "high",
+        }
+    }
+}
+
+/// One candidate's assessment.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// Effect name.
+    pub name: String,
+    /// Fraction of the residual the linear screen explains.
+    pub screened: f64,
+    /// Fraction after a refit, if refitted.
+    pub refitted: Option<f64>,
+    /// Weighted RSS left (refit if any, else the screen's).
+    pub rss: f64,
+    /// BIC with the candidate minus the baseline's (negative = better).
+    pub delta_bic: f64,
+    /// Parameters (refitted, or the screen's linear estimate without uncertainties).
+    pub parameters: Vec<Fitted>,
+    /// What the data show of the candidate's correction.
+    pub signature: String,
+    /// Model evaluations spent on it (each simulates every run of the campaign).
+    pub evaluations: usize,
+    /// Wall time spent on it (s); the screen's batch is shared out by evaluations.
+    pub seconds: f64,
+}
+
+impl Candidate {
+    /// The best estimate of the explained fraction.
+    pub fn explained(&self) -> f64 {
+        self.refitted.unwrap_or(self.screened)
+    }
+}
+
+/// One round: the candidates ranked against the residual left by the model of the round.
+#[derive(Debug, Clone)]
+pub struct Round {
+    /// Effects already included in this round's model.
+    pub included: Vec<String>,
+    /// Weighted RSS to explain.
+    pub rss: f64,
+    /// Ranked candidates, best first.
+    pub candidates: Vec<Candidate>,
+}
+
+/// The diagnosis.
+#[derive(Debug, Clone)]
+pub struct Diagnosis {
+    /// Baseline parameters fitted first.
+    pub baseline: Vec<Fitted>,
+    /// Residual entries.
+    pub n: usize,
+    /// χ²/n of the model as given, and after the baseline fit.
+    pub chi2_initial: f64,
+    /// After the baseline fit.
+    pub chi2_baseline: f64,
+    /// The rounds (one, or two when a second effect is sought).
+    pub rounds: Vec<Round>,
+    /// Named causes, in order (empty when none explains).
+    pub named: Vec<String>,
+    /// Confidence in the first named cause.
+    pub confidence: Confidence,
+    /// Reasons for the confidence.
+    pub reasons: Vec<String>,
+    /// Plain statement.
+    pub statement: String,
+    /// Baseline-fit time (s).
+    pub baseline_seconds: f64,
+    /// Total time (s).
+    pub seconds: f64,
+    /// The model with the named effects fitted (baseline-fitted model if none).
+    pub model: Model,
+}
+
+fn chi2(r: &[f64]) -> f64 {
+    r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64
+}
+
+/// Signature of a correction d (weighted units) in the data: mean by direction and its
+/// largest phase.
+fn signature(labels: &[Label], d: &[f64]) -> String {
+    let mut by_dir: BTreeMap<&str, (f64, usize)> = BTreeMap::new();
+    let mut by_phase: BTreeMap<&str, f64> = BTreeMap::new();
+    let mut by_relief: BTreeMap<String, f64> = BTreeMap::new();
+    let mut total = 0.0;
+    for (l, x) in labels.iter().zip(d) {
+        if l.direction != Direction::Still {
+            let e = by_dir.entry(l.direction.label()).or_default();
+            e.0 += x;
+            e.1 += 1;
+        }
+        *by_phase.entry(l.phase.label()).or_default() += x * x;
+        *by_relief
+            .entry(format!("{} bar", l.relief_bar))
+            .or_default() += x * x;
+        total += x * x;
+    }
+    let mean = |k: &str| by_dir.get(k).map_or(0.0, |(s, n)| s / (*n).max(1) as f64);
+    let top = |m: &BTreeMap<_, f64>| -> String {
+        m.iter()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(k, v): (&_, &f64)| format!("{k} ({:.0} %)", 100.0 * v / total.max(1e-300)))
+            .unwrap_or_default()
+    };
+    let phase_top = by_phase
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, v)| format!("{k} ({:.0} %)", 100.0 * v / total.max(1e-300)))
+        .unwrap_or_default();
+    format!(
+        "correction mean CW {:+.2}σ, CCW {:+.2}σ; most in phase {phase_top}, relief {}",
+        mean("CW"),
+        mean("CCW"),
+        top(&by_relief)
+    )
+}
+
+struct Screen {
+    name: String,
+    params: Vec<Free>,
+    cols: Vec<Vec<f64>>,
+}
+
+/// Screen + refit of every candidate not yet in `model`, against residual `r0` of `model`
+/// whose baseline sensitivities are `base_cols`.
+#[allow(clippy::too_many_arguments)]
+fn round(
+    evaluator: &Evaluator,
+    model: &Model,
+    included: &[String],
+    r0: &[f64],
+    base_params: &[Free],
+    base_cols: &[Vec<f64>],
+    opts: &DiagnoseOptions,
+    criteria0: Criteria,
+) -> Result<Round, SimError> {
+    let rss0: f64 = r0.iter().map(|x| x * x).sum();
+    // probes
+    let t0 = Instant::now();
+    let mut screens = Vec::new();
+    let mut probes = Vec::new();
+    for (name, _) in Effects::available() {
+        if model.effects.is_on(name) {
+            continue;
+        }
+        let mut m = model.clone();
+        m.effects.switch_on(name).map_err(SimError::Calibration)?;
+        let all = parameters::effects(&m);
+        let params: Vec<Free> = all
+            .into_iter()
+            .filter(|p| p.key.starts_with(&format!("{name}.")))
+            .collect();
+        for (j, p) in params.iter().enumerate() {
+            let up = p.value + p.scale;
+            let probe = if up <= p.upper { up } else { p.value - p.scale };
+            let mut values: Vec<f64> = params.iter().map(|q| q.value).collect();
+            values[j] = probe;
+            probes.push(parameters::apply(&m, &params, &values).map_err(SimError::Calibration)?);
+        }
+        screens.push(Screen {
+            name: name.to_string(),
+            params,
+            cols: Vec::new(),
+        });
+    }
+    let sims = evaluator.residuals_many(&probes)?;
+    let probe_seconds = t0.elapsed().as_secs_f64();
+    let total_probes = probes.len().max(1);
+    let mut it = sims.into_iter();
+    for s in &mut screens {
+        for p in &s.params {
+            let r = it.next().unwrap();
+            let step = if p.value + p.scale <= p.upper {
+                1.0
+            } else {
+                -1.0
+            };
+            s.cols
+                .push(r.iter().zip(r0).map(|(a, b)| (a - b) / step).collect());
+        }
+    }
+    // linear screen with bounds kept by dropping columns that would cross them
+    let mut candidates: Vec<Candidate> = Vec::new();
+    for s in &screens {
+        let mut active: Vec<usize> = (0..s.params.len()).collect();
+        let (coef, rss) = loop {
+            let mut cols: Vec<Vec<f64>> = base_cols.to_vec();
+            cols.extend(active.iter().map(|&j| s.cols[j].clone()));
+            let (c, rss) = lsq::project(r0, &cols);
+            let crossing: Vec<usize> = active
+                .iter()
+                .enumerate()
+                .filter(|(k, j)| {
+                    let p = &s.params[**j];
+                    let v = p.value + c[base_cols.len() + k] * p.scale;
+                    v < p.lower || v > p.upper
+                })
+                .map(|(_, j)| *j)
+                .collect();
+            if crossing.is_empty() || active.is_empty() {
+                let mut full = vec![0.0; s.params.len()];
+                for (k, j) in active.iter().enumerate() {
+                    full[*j] = c[base_cols.len() + k];
+                }
+                break (full, rss);
+            }
+            active.retain(|j| !crossing.contains(j));
+        };
+        let base_rss = lsq::project(r0, base_cols).1;
+        let explained = ((base_rss - rss) / rss0.max(1e-300)).clamp(0.0, 1.0);
+        let d: Vec<f64> = (0..r0.len())
+            .map(|i| (0..s.params.len()).map(|j| coef[j] * s.cols[j][i]).sum())
+            .collect();
+        let n_probe = s.params.len();
+        candidates.push(Candidate {
+            name: s.name.clone(),
+            screened: explained,
+            refitted: None,
+            rss,
+            delta_bic: Criteria::of_rss(rss, criteria0.n, criteria0.k + s.params.len()).bic
+                - criteria0.bic,
+            parameters: s
+                .params
+                .iter()
+                .zip(&coef)
+                .map(|(p, c)| Fitted {
+                    free: p.clone(),
+                    value: (p.value + c * p.scale).clamp(p.lower, p.upper),
+                    sigma: f64::NAN,
+                    at_bound: false,
+                })
+                .collect(),
+            signature: signature(&evaluator.labels, &d),
+            evaluations: n_probe,
+            seconds: probe_seconds * n_probe as f64 / total_probes as f64,
+        });
+    }
+    candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
+    // refits: the best screened, then whichever unrefitted candidate rises to the top two
+    let mut refits = 0;
+    loop {
+        let next = candidates
+            .iter()
+            .take(opts.refit.max(1))
+            .position(|c| c.refitted.is_none() && c.screened > 0.02);
+        let Some(k) = next else { break };
+        if refits >= opts.refit + 2 {
+            break;
+        }
+        refits += 1;
+        let t = Instant::now();
+        let name = candidates[k].name.clone();
+        let mut m = model.clone();
+        m.effects.switch_on(&name).map_err(SimError::Calibration)?;
+        let mut params = base_params.to_vec();
+        params.extend(
+            parameters::effects(&m)
+                .into_iter()
+                .filter(|p| p.key.starts_with(&format!("{name}."))),
+        );
+        let family = Family {
+            evaluator,
+            model: &m,
+            params: params.clone(),
+        };
+        // start from the screen's estimate of the magnitudes
+        let mut z0 = vec![0.0; base_params.len()];
+        z0.extend(
+            candidates[k]
+                .parameters
+                .iter()
+                .map(|f| (f.value - f.free.value) / f.free.scale),
+        );
+        let mut lsq_opts = opts.fit.lsq;
+        lsq_opts.max_iterations = opts.refit_iterations;
+        let sol = lsq::solve(&family, z0, lsq_opts)?;
+        let rss: f64 = sol.residual.iter().map(|x| x * x).sum();
+        let (_, cols) = (
+            (),
+            // uncertainties need the Jacobian at the solution: one more batch
+            lsq::jacobian(&family, &sol.z, lsq_opts.fd_step)?.1,
+        );
+        let fitted = uncertainties(&params, &sol.z, &sol.residual, &cols);
+        let c = &mut candidates[k];
+        c.refitted = Some(((rss0 - rss) / rss0.max(1e-300)).clamp(0.0, 1.0));
+        c.rss = rss;
+        c.delta_bic = Criteria::of_rss(rss, criteria0.n, params.len()).bic - criteria0.bic;
+        let d: Vec<f64> = sol.residual.iter().zip(r0).map(|(a, b)| a - b).collect();
+        c.signature = signature(&evaluator.labels, &d);
+        c.parameters = fitted.into_iter().skip(base_params.len()).collect();
+        c.evaluations += sol.evaluations + cols.len() + 1;
+        c.seconds += t.elapsed().as_secs_f64();
+        candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
+    }
+    Ok(Round {
+        included: included.to_vec(),
+        rss: rss0,
+        candidates,
+    })
+}
+
+/// Diagnose `model` against the campaign's items that are not held out.
+pub fn diagnose(
+    campaign: &Campaign,
+    model: &Model,
+    opts: DiagnoseOptions,
+) -> Result<Diagnosis, SimError> {
+    let t_all = Instant::now();
+    let evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
+    if evaluator.is_empty() {
+        return Err(SimError::Calibration(
+            "every run is held out: nothing to diagnose".into(),
+        ));
+    }
+    let n = evaluator.len();
+    // 1. baseline fit
+    let t = Instant::now();
+    let base_params = parameters::baseline(model);
+    let family = Family {
+        evaluator: &evaluator,
+        model,
+        params: base_params.clone(),
+    };
+    let initial = evaluator
+        .residuals_many(std::slice::from_ref(model))?
+        .remove(0);
+    let sol = lsq::solve(&family, vec![0.0; base_params.len()], opts.fit.lsq)?;
+    let (r_b, base_cols) = lsq::jacobian(&family, &sol.z, opts.fit.lsq.fd_step)?;
+    let baseline = uncertainties(&base_params, &sol.z, &r_b, &base_cols);
+    let fitted_model = family.model_at(&sol.z)?;
+    // re-centre the baseline parameters on the fitted values for the candidates
+    let base_params = parameters::baseline(&fitted_model);
+    let baseline_seconds = t.elapsed().as_secs_f64();
+    let chi2_baseline = chi2(&r_b);
+    let crit_b = Criteria::of(&r_b, base_params.len());
+
+    let mut rounds = Vec::new();
+    let mut named = Vec::new();
+    let mut reasons = Vec::new();
+    let confidence;
+    let statement;
+    if chi2_baseline <= 1.5 {
+        confidence = Confidence::None;
+        statement = format!(
+            "after fitting the baseline the residual is at noise level (χ²/n = {chi2_baseline:.2}): there is nothing for a candidate effect to explain"
+        );
+        reasons.push(statement.clone());
+    } else {
+        let r1 = round(
+            &evaluator,
+            &fitted_model,
+            &[],
+            &r_b,
+            &base_params,
+            &base_cols,
+            &opts,
+            crit_b,
+        )?;
+        let best = r1.candidates[0].clone();
+        let second = r1.candidates.get(1).cloned();
+        let f1 = best.explained();
+        let chi2_1 = best.rss / n as f64;
+        let left_ratio = second
+            .as_ref()
+            .map_or(f64::INFINITY, |s| s.rss / best.rss.max(1e-300));
+        let explains = f1 >= 0.5 && best.delta_bic < -10.0;
+        reasons.push(format!(
+            "best candidate {} explains {:.1} % of the residual left by the baseline (χ²/n {:.2} → {:.2}), BIC change {:+.0}",
+            best.name,
+            100.0 * f1,
+            chi2_baseline,
+            chi2_1,
+            best.delta_bic
+        ));
+        if let Some(s) = &second {
+            reasons.push(format!(
+                "runner-up {} explains {:.1} %; it leaves {:.2}× the residual the best leaves",
+                s.name,
+                100.0 * s.explained(),
+                left_ratio
+            ));
+        }
+        if !explains {
+            confidence = Confidence::None;
+            statement = format!(
+                "no candidate in the library explains the residual: the best, {}, removes only {:.0} % of it (BIC change {:+.0}); the missing effect is probably outside the library — look at where the error is largest (compare) and at the residual against angle and time",
+                best.name,
+                100.0 * f1,
+                best.delta_bic
+            );
+            rounds.push(r1);
+        } else {
+            named.push(best.name.clone());
+            let to_noise = chi2_1 <= opts.second_round_chi2;
+            let clear = left_ratio >= 2.0;
+            let mut second_round = None;
+            if !to_noise {
+                reasons.push(format!(
+                    "{} leaves χ²/n = {chi2_1:.2}, above {:.1}: looking for a second effect",
+                    best.name, opts.second_round_chi2
+                ));
+                // the best candidate's refitted model is the model of round two
+                let mut m = fitted_model.clone();
+                m.effects
+                    .switch_on(&best.name)
+                    .map_err(SimError::Calibration)?;
+                for p in &best.parameters {
+                    m.effects
+                        .set_parameter(&p.free.key, p.value)
+                        .map_err(SimError::Calibration)?;
+                }
+                let mut params2 = base_params.clone();
+                params2.extend(parameters::effects(&m));
+                let fam2 = Family {
+                    evaluator: &evaluator,
+                    model: &m,
+                    params: params2.clone(),
+                };
+                let (r2, cols2) =
+                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], opts.fit.lsq.fd_step)?;
+                let crit2 = Criteria::of(&r2, params2.len());
+                let rd = round(
+                    &evaluator,
+                    &m,
+                    std::slice::from_ref(&best.name),
+                    &r2,
+                    &params2,
+                    &cols2,
+                    &opts,
+                    crit2,
+                )?;
+                let b2 = &rd.candidates[0];
+                if b2.explained() >= 0.5 && b2.delta_bic < -10.0 {
+                    reasons.push(format!(
+                        "with {} included, {} explains {:.1} % of what is left (BIC change {:+.0})",
+                        best.name,
+                        b2.name,
+                        100.0 * b2.explained(),
+                        b2.delta_bic
+                    ));
+                    named.push(b2.name.clone());
+                } else {
+                    reasons.push(format!(
+                        "with {} included no second candidate explains the rest (best {} at {:.1} %)",
+                        best.name,
+                        b2.name,
+                        100.0 * b2.explained()
+                    ));
+                }
+                second_round = Some(rd);
+            }
+            let second_found = named.len() > 1;
+            confidence = if clear && (to_noise || second_found) {
+                Confidence::High
+            } else {
+                Confidence::Medium
+            };
+            if !clear {
+                reasons.push(format!(
+                    "the runner-up leaves only {left_ratio:.2}× the best's residual (< 2): the data do not separate them well"
+                ));
+            }
+            statement = if second_found {
+                format!(
+                    "the model misses {} and {}: together they bring the residual toward noise level",
+                    named[0], named[1]
+                )
+            } else if to_noise {
+                format!(
+                    "the model misses {}: it explains {:.0} % of the residual and leaves it at noise level (χ²/n = {chi2_1:.2})",
+                    best.name,
+                    100.0 * f1
+                )
+            } else {
+                format!(
+                    "{} explains {:.0} % of the residual, but what is left (χ²/n = {chi2_1:.2}) is still above the noise: another effect, outside the library or not identified, is missing too",
+                    best.name,
+                    100.0 * f1
+                )
+            };
+            rounds.push(r1);
+            rounds.extend(second_round);
+        }
+    }
+    // the model with the named effects at their refitted values
+    let mut out_model = fitted_model.clone();
+    for (k, name) in named.iter().enumerate() {
+        if let Some(c) = rounds
+            .get(k)
+            .and_then(|r| r.candidates.iter().find(|c| &c.name == name))
+        {
+            out_model
+                .effects
+                .switch_on(name)
+                .map_err(SimError::Calibration)?;
+            for p in &c.parameters {
+                out_model
+                    .effects
+                    .set_parameter(&p.free.key, p.value)
+                    .map_err(SimError::Calibration)?;
+            }
+        }
+    }
+    Ok(Diagnosis {
+        baseline,
+        n,
+        chi2_initial: chi2(&initial),
+        chi2_baseline,
+        rounds,
+        named,
+        confidence,
+        reasons,
+        statement,
+        baseline_seconds,
+        seconds: t_all.elapsed().as_secs_f64(),
+        model: out_model,
+    })
+}

@@ -1,0 +1,281 @@
+//! `fit`: the chosen effects' magnitudes together with the baseline's free parameters, by
+//! Levenberg–Marquardt on the weighted residuals of the campaign ([`crate::measurement::lsq`]).
+//!
+//! Uncertainties: the covariance of the parameters is (JᵀJ)⁻¹ · s², J the weighted-residual
+//! Jacobian at the solution and s² = RSS / (n − k) the residual variance per degree of freedom;
+//! a parameter that ends on a bound is reported as such, without an uncertainty. Over-fitting
+//! guards: the information criteria AIC = n ln(RSS/n) + 2k and BIC = n ln(RSS/n) + k ln n of
+//! the model before (its baseline parameters counted as free) and after, and, when the
+//! campaign marks runs `held_out`, the error on those runs, which the fit never sees.
+//! Samples of a time series are not independent, so n overstates the evidence: the BIC
+//! difference is a guide, the held-out error the test.
+
+use crate::error::SimError;
+use crate::measurement::campaign::Campaign;
+use crate::measurement::channel::Channel;
+use crate::measurement::errors::rms;
+use crate::measurement::lsq::{self, Options, Residuals};
+use crate::measurement::parameters::{self, Free};
+use crate::measurement::residuals::Evaluator;
+use crate::model::Model;
+
+/// Fit settings.
+#[derive(Debug, Clone, Copy)]
+pub struct FitOptions {
+    /// Least-squares options.
+    pub lsq: Options,
+    /// Most samples per run and channel in the residual.
+    pub max_points: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            lsq: Options::default(),
+            max_points: 300,
+        }
+    }
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The parameter (value = start).
+    pub free: Free,
+    /// Fitted value (SI).
+    pub value: f64,
+    /// 1 σ uncertainty (SI); NaN on a bound or when J is singular.
+    pub sigma: f64,
+    /// Ended on a bound.
+    pub at_bound: bool,
+}
+
+/// Information criteria of a residual vector with k free parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Criteria {
+    /// Residual entries.
+    pub n: usize,
+    /// Free parameters.
+    pub k: usize,
+    /// Weighted residual sum of squares.
+    pub rss: f64,
+    /// Akaike.
+    pub aic: f64,
+    /// Bayesian (Schwarz).
+    pub bic: f64,
+}
+
+impl Criteria {
+    /// From weighted residuals.
+    pub fn of(residual: &[f64], k: usize) -> Self {
+        Self::of_rss(residual.iter().map(|r| r * r).sum(), residual.len(), k)
+    }
+
+    /// From a weighted residual sum of squares over n entries.
+    pub fn of_rss(rss: f64, n: usize, k: usize) -> Self {
+        let n = n.max(1);
+        let rss = rss.max(f64::MIN_POSITIVE);
+        let nf = n as f64;
+        let base = nf * (rss / nf).ln();
+        Self {
+            n,
+            k,
+            rss,
+            aic: base + 2.0 * k as f64,
+            bic: base + k as f64 * nf.ln(),
+        }
+    }
+}
+
+/// Result of a fit.
+#[derive(Debug, Clone)]
+pub struct FitResult {
+    /// The fitted model.
+    pub model: Model,
+    /// Parameters.
+    pub parameters: Vec<Fitted>,
+    /// What each entry of `before` / `after` is (the fitted items, sub-sampled).
+    pub labels: Vec<crate::measurement::residuals::Label>,
+    /// Simulated values on the fitted items before and after (column unit).
+    pub before: Vec<f64>,
+    /// After.
+    pub after: Vec<f64>,
+    /// Criteria before (baseline parameters counted) and after.
+    pub criteria: (Criteria, Criteria),
+    /// RMS torque error (N·m) on held-out items before and after, if any are held out.
+    pub held_out_torque_rms: Option<(f64, f64)>,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: u64,
+    /// Model evaluations (each one simulates every fitted run).
+    pub evaluations: usize,
+}
+
+/// Residuals of a model family on a campaign: z ↦ model(start + z · scale).
+pub struct Family<'e, 'a> {
+    /// Prepared campaign.
+    pub evaluator: &'e Evaluator<'a>,
+    /// Model the parameters modify.
+    pub model: &'e Model,
+    /// The parameters.
+    pub params: Vec<Free>,
+}
+
+impl Family<'_, '_> {
+    /// SI values at a normalised point.
+    pub fn values(&self, z: &[f64]) -> Vec<f64> {
+        self.params
+            .iter()
+            .zip(z)
+            .map(|(p, z)| (p.value + z * p.scale).clamp(p.lower, p.upper))
+            .collect()
+    }
+
+    /// The model at a normalised point.
+    pub fn model_at(&self, z: &[f64]) -> Result<Model, SimError> {
+        parameters::apply(self.model, &self.params, &self.values(z)).map_err(SimError::Calibration)
+    }
+}
+
+impl Residuals for Family<'_, '_> {
+    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+        let models = points
+            .iter()
+            .map(|z| self.model_at(z))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.evaluator.residuals_many(&models)
+    }
+
+    fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+        Some(
+            self.params
+                .iter()
+                .map(|p| ((p.lower - p.value) / p.scale, (p.upper - p.value) / p.scale))
+                .collect(),
+        )
+    }
+}
+
+/// `model` with the named effects switched on (at zero magnitude if they were off).
+pub fn with_effects(model: &Model, with: &[String]) -> Result<Model, SimError> {
+    let mut m = model.clone();
+    for name in with {
+        m.effects
+            .switch_on(name)
+            .map_err(|e| SimError::Calibration(format!("--with {name}: {e}")))?;
+    }
+    Ok(m)
+}
+
+/// Parameter uncertainties from the Jacobian columns (normalised) at the solution.
+pub fn uncertainties(
+    params: &[Free],
+    z: &[f64],
+    residual: &[f64],
+    cols: &[Vec<f64>],
+) -> Vec<Fitted> {
+    let values: Vec<f64> = params
+        .iter()
+        .zip(z)
+        .map(|(p, z)| p.value + z * p.scale)
+        .collect();
+    let at_bound: Vec<bool> = params
+        .iter()
+        .zip(&values)
+        .map(|(p, v)| *v <= p.lower || *v >= p.upper)
+        .collect();
+    let inside: Vec<usize> = (0..params.len()).filter(|&j| !at_bound[j]).collect();
+    let sub: Vec<Vec<f64>> = inside.iter().map(|&j| cols[j].clone()).collect();
+    let n = residual.len();
+    let dof = n.saturating_sub(inside.len()).max(1) as f64;
+    let s2 = residual.iter().map(|r| r * r).sum::<f64>() / dof;
+    let inv = lsq::inverse_normal(&sub);
+    params
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            let sigma = inside
+                .iter()
+                .position(|&i| i == j)
+                .and_then(|k| inv.as_ref().map(|m| (m[k][k] * s2).sqrt() * p.scale))
+                .unwrap_or(f64::NAN);
+            Fitted {
+                free: p.clone(),
+                value: values[j].clamp(p.lower, p.upper),
+                sigma,
+                at_bound: at_bound[j],
+            }
+        })
+        .collect()
+}
+
+/// Fit the baseline's free parameters and the effects `with` (switched on if off) to the
+/// campaign's items that are not held out.
+pub fn fit(
+    campaign: &Campaign,
+    model: &Model,
+    with: &[String],
+    opts: FitOptions,
+) -> Result<FitResult, SimError> {
+    let start = with_effects(model, with)?;
+    let mut params = parameters::baseline(&start);
+    params.extend(parameters::effects(&start));
+    let evaluator = Evaluator::new(campaign, Some(false), opts.max_points);
+    if evaluator.is_empty() {
+        return Err(SimError::Calibration(
+            "every run is held out: nothing to fit".into(),
+        ));
+    }
+    let family = Family {
+        evaluator: &evaluator,
+        model: &start,
+        params: params.clone(),
+    };
+    let before = evaluator
+        .simulate_many(std::slice::from_ref(model))?
+        .remove(0);
+    // an effect magnitude at zero starts one typical scale in: at zero many effects have no
+    // slope (air, backlash, stiction), so the solver would see nothing to follow
+    let z0: Vec<f64> = params
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            let is_effect = j >= parameters::baseline(&start).len();
+            if is_effect && p.value == 0.0 && p.value + p.scale <= p.upper {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let sol = lsq::solve(&family, z0, opts.lsq)?;
+    let (residual, cols) = lsq::jacobian(&family, &sol.z, opts.lsq.fd_step)?;
+    let parameters = uncertainties(&params, &sol.z, &residual, &cols);
+    let fitted = family.model_at(&sol.z)?;
+    let after = evaluator
+        .simulate_many(std::slice::from_ref(&fitted))?
+        .remove(0);
+    let k_base = parameters::baseline(model).len();
+    let criteria = (
+        Criteria::of(&evaluator.weigh(&before), k_base),
+        Criteria::of(&evaluator.weigh(&after), params.len()),
+    );
+    let held = Evaluator::new(campaign, Some(true), opts.max_points);
+    let held_out_torque_rms = if held.is_empty() {
+        None
+    } else {
+        let sims = held.simulate_many(&[model.clone(), fitted.clone()])?;
+        let torque = |s: &[f64]| rms(&held.labels, s, |l| l.channel == Channel::SwTorque);
+        Some((torque(&sims[0]), torque(&sims[1])))
+    };
+    Ok(FitResult {
+        model: fitted,
+        parameters,
+        labels: evaluator.labels.clone(),
+        before,
+        after,
+        criteria,
+        held_out_torque_rms,
+        iterations: sol.iterations,
+        evaluations: sol.evaluations + cols.len() + 3,
+    })
+}

@@ -1,0 +1,291 @@
+//! Synthetic campaigns: the rig runs of a [`Spec`] (by default the paper's Table 1
+//! conditions) simulated by a "true" model with hidden effects, sampled at a fixed rate with
+//! Gaussian measurement noise on every channel (the angle channel is the wheel set point the
+//! rig follows, see [`generate`]), written as a campaign the tools read like a
+//! measured one. Effect magnitudes are drawn from a seed so a test need not know them.
+
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+use crate::effects::Effects;
+use crate::error::SimError;
+use crate::measurement::channel::{Channel, Node};
+use crate::measurement::time_series::{TimeSeries, to_csv};
+use crate::model::Model;
+use crate::output::write_text_atomic;
+use crate::profile::Profile;
+use crate::rig::{Case, Rig};
+use crate::solver::integrate;
+use crate::system::System;
+
+/// A small deterministic generator (splitmix64) with Gaussian draws (Box–Muller).
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// From a seed.
+    pub fn new(seed: u64) -> Self {
+        Self(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in (0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    /// Standard normal.
+    pub fn gauss(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (TAU * b).cos()
+    }
+}
+
+/// Measurement noise, 1 σ per channel kind.
+#[derive(Debug, Clone, Copy)]
+pub struct Noise {
+    /// Steering-wheel angle (deg).
+    pub angle_deg: f64,
+    /// Steering-wheel torque (N·m).
+    pub torque_nm: f64,
+    /// Pressures (bar).
+    pub pressure_bar: f64,
+}
+
+impl Default for Noise {
+    fn default() -> Self {
+        // a 19-bit encoder, a 20 N·m torque sensor at 0.05 % FS, 250 bar transducers at 0.1 % FS
+        Self {
+            angle_deg: 0.001,
+            torque_nm: 0.01,
+            pressure_bar: 0.25,
+        }
+    }
+}
+
+/// What to generate.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// Relief pressures (Pa).
+    pub reliefs: Vec<f64>,
+    /// Wheel speeds (rad/s).
+    pub speeds: Vec<f64>,
+    /// Travel each way (rad).
+    pub travel: f64,
+    /// Still time before, between and after the strokes (s).
+    pub hold: f64,
+    /// Acceleration blend (s).
+    pub blend: f64,
+    /// Sampling rate (Hz).
+    pub sample_rate: f64,
+    /// Noise.
+    pub noise: Noise,
+    /// Output channels besides the angle.
+    pub channels: Vec<Channel>,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+const RPM: f64 = TAU / 60.0;
+
+impl Spec {
+    /// The paper's Table 1: relief 25..175 bar × 1, 10, 20, 50 rpm, one revolution each way,
+    /// sampled at 500 Hz.
+    pub fn table1(seed: u64) -> Self {
+        Self {
+            reliefs: (1..=7).map(|k| k as f64 * 25e5).collect(),
+            speeds: [1.0, 10.0, 20.0, 50.0].iter().map(|r| r * RPM).collect(),
+            travel: TAU,
+            hold: 0.2,
+            blend: 0.05,
+            sample_rate: 500.0,
+            noise: Noise::default(),
+            channels: vec![
+                Channel::SwTorque,
+                Channel::Pressure(Node::P),
+                Channel::Pressure(Node::LS),
+                Channel::Pressure(Node::L),
+                Channel::Pressure(Node::R),
+            ],
+            seed,
+        }
+    }
+
+    /// A short version for tests: two reliefs (50, 150 bar), two speeds (10, 50 rpm), 90° each
+    /// way.
+    pub fn short(seed: u64) -> Self {
+        Self {
+            reliefs: vec![50e5, 150e5],
+            speeds: vec![10.0 * RPM, 50.0 * RPM],
+            travel: 90f64.to_radians(),
+            hold: 0.15,
+            ..Self::table1(seed)
+        }
+    }
+}
+
+/// One generated run.
+#[derive(Debug, Clone)]
+pub struct GeneratedRun {
+    /// Name, e.g. `r100bar_10rpm`.
+    pub name: String,
+    /// Relief (Pa).
+    pub relief: f64,
+    /// The series.
+    pub data: TimeSeries,
+}
+
+/// Switch `names` on in `model` with magnitudes drawn from `seed`: each fitted parameter at
+/// 1.5–3 × its typical scale (random sign where the bounds allow both), inside its bounds.
+/// Returns the model and the (key, SI value) set.
+pub fn hidden_effects(
+    model: &Model,
+    names: &[&str],
+    seed: u64,
+) -> Result<(Model, Vec<(String, f64)>), String> {
+    let mut rng = Rng::new(seed.wrapping_mul(31).wrapping_add(7));
+    let mut m = model.clone();
+    let mut set = Vec::new();
+    for name in names {
+        m.effects.switch_on(name)?;
+    }
+    for p in m.effects.parameters() {
+        if !names.iter().any(|n| p.key.starts_with(&format!("{n}."))) {
+            continue;
+        }
+        let mag = p.scale * (1.5 + 1.5 * rng.uniform());
+        let sign = if p.lower < 0.0 && rng.uniform() < 0.5 {
+            -1.0
+        } else {
+            1.0
+        };
+        let v = (p.value + sign * mag).clamp(p.lower, p.upper);
+        m.effects.set_parameter(&p.key, v)?;
+        set.push((p.key.clone(), v));
+    }
+    Ok((m, set))
+}
+
+/// Names of the effects in the library.
+pub fn library() -> Vec<&'static str> {
+    Effects::available().iter().map(|(n, _)| *n).collect()
+}
+
+/// Simulate every (relief, speed) of `spec` with `truth` on the rig's relief valves and
+/// solver, sampled and noised; `perturb(time, clean angle deg, channel, value)` may alter a
+/// clean value before the noise (an effect outside the library, for tests).
+pub fn generate(
+    rig: &Rig,
+    truth: &Model,
+    spec: &Spec,
+    perturb: Option<&(dyn Fn(f64, f64, Channel, f64) -> f64 + Sync)>,
+) -> Result<Vec<GeneratedRun>, SimError> {
+    use rayon::prelude::*;
+    let cases: Vec<(usize, Case)> = spec
+        .reliefs
+        .iter()
+        .flat_map(|&relief| spec.speeds.iter().map(move |&speed| Case { relief, speed }))
+        .enumerate()
+        .collect();
+    cases
+        .par_iter()
+        .map(|&(k, case)| {
+            let mut system = rig.system(truth, case)?;
+            system.profile = Profile::rig(case.speed, spec.travel, spec.hold, spec.blend);
+            let system: System = system;
+            let t_end = system.profile.duration();
+            let dt = 1.0 / spec.sample_rate;
+            let n = (t_end / dt).floor() as usize + 1;
+            let times: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+            let x0 = system.initial_state();
+            let (states, _) = integrate(
+                &system,
+                &x0,
+                &system.profile.breakpoints(),
+                &times,
+                &rig.solver,
+            )?;
+            let mut rng = Rng::new(spec.seed.wrapping_mul(1000).wrapping_add(k as u64));
+            let mut channels = std::collections::BTreeMap::new();
+            let mut all = vec![Channel::SwAngle];
+            all.extend(spec.channels.iter().copied());
+            for c in &all {
+                channels.insert(*c, Vec::with_capacity(n));
+            }
+            for (t, x) in times.iter().zip(&states) {
+                let d = system.diagnostics(x, *t);
+                let angle = Channel::SwAngle.simulated(&system, x, &d);
+                for c in &all {
+                    // the angle channel is the rig servo's set point: the model's PID stands in
+                    // for the servo, so what it is told to follow is what drives it (its
+                    // tracking lag, up to ≈0.5° in a blend, is not part of the comparison)
+                    let mut v = if *c == Channel::SwAngle {
+                        system.profile.command(*t).0.to_degrees()
+                    } else {
+                        c.simulated(&system, x, &d)
+                    };
+                    if let Some(f) = perturb {
+                        v = f(*t, angle, *c, v);
+                    }
+                    let sigma = match c {
+                        Channel::SwAngle | Channel::ValveAngle => spec.noise.angle_deg,
+                        Channel::SwTorque => spec.noise.torque_nm,
+                        Channel::Pressure(_) => spec.noise.pressure_bar,
+                        Channel::SupplyFlow => 0.05,
+                    };
+                    channels.get_mut(c).unwrap().push(v + sigma * rng.gauss());
+                }
+            }
+            Ok(GeneratedRun {
+                name: format!("r{:.0}bar_{:.0}rpm", case.relief / 1e5, case.speed / RPM),
+                relief: case.relief,
+                data: TimeSeries {
+                    path: PathBuf::from(format!("generated run {k}")),
+                    time: times,
+                    channels,
+                    masked: Vec::new(),
+                },
+            })
+        })
+        .collect()
+}
+
+/// Write generated runs as a campaign in `dir`: `campaign.toml` naming `rig` (a path written
+/// as given, relative to `dir` or absolute) and `runs/<name>.csv`. Runs whose index is in
+/// `held_out` are marked so. Returns the campaign file.
+pub fn write_campaign(
+    dir: &Path,
+    rig: &Path,
+    runs: &[GeneratedRun],
+    description: &str,
+    held_out: &[usize],
+) -> Result<PathBuf, SimError> {
+    let mut toml = format!(
+        "description = {:?}\nrig = {:?}\n",
+        description,
+        rig.to_string_lossy()
+    );
+    for (k, r) in runs.iter().enumerate() {
+        let csv = format!("runs/{}.csv", r.name);
+        write_text_atomic(&dir.join(&csv), &to_csv(&r.data))?;
+        toml.push_str(&format!(
+            "\n[[run]]\nname = {:?}\ncsv = {:?}\nrelief = \"{} bar\"\n{}",
+            r.name,
+            csv,
+            r.relief / 1e5,
+            if held_out.contains(&k) {
+                "held_out = true\n"
+            } else {
+                ""
+            }
+        ));
+    }
+    let path = dir.join("campaign.toml");
+    write_text_atomic(&path, &toml)?;
+    Ok(path)
+}

@@ -1,0 +1,291 @@
+//! Two designs side by side (`steer compare-designs`): flow-area tables compared connection
+//! by connection, metric deltas per manoeuvre, overlay pictures.
+//!
+//! The table difference is B − A on A's angles (B interpolated linearly). For each connection
+//! common to both, the report also gives the translation s that best maps A onto B (least
+//! squares of B(φ) − A(φ − s) over a ±3° search in 0.01° steps): a moved slot shows as a
+//! clean shift with a small residual, a reshaped one as a large residual.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::record::RunRecord;
+use super::valve_csv::{ValveCsv, interpolate};
+use crate::error::SimError;
+use crate::output::write_text_atomic;
+
+/// How one connection differs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConnectionDiff {
+    /// Connection, e.g. `L-T`.
+    pub connection: String,
+    /// max |B − A| (mm²).
+    pub max_abs_diff_mm2: f64,
+    /// ∫ |B − A| dφ (mm²·deg).
+    pub integral_abs_diff_mm2_deg: f64,
+    /// Best translation of A onto B (deg).
+    pub best_shift_deg: f64,
+    /// max |B(φ) − A(φ − s)| at the best shift (mm²).
+    pub residual_after_shift_mm2: f64,
+}
+
+/// Two valve tables compared.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TableDiff {
+    /// Per common connection.
+    pub connections: Vec<ConnectionDiff>,
+    /// Connections only in A.
+    pub only_in_a: Vec<String>,
+    /// Connections only in B.
+    pub only_in_b: Vec<String>,
+}
+
+/// A(φ − s) on the angles of A.
+fn shifted(x: &[f64], a: &[f64], s: f64) -> Vec<f64> {
+    x.iter().map(|p| interpolate(x, a, p - s)).collect()
+}
+
+/// B's area column resampled on A's angles.
+fn on_a(a: &ValveCsv, b: &ValveCsv, conn: &str) -> Option<Vec<f64>> {
+    let yb = b.area(conn)?;
+    Some(
+        a.angles()
+            .iter()
+            .map(|p| interpolate(b.angles(), yb, *p))
+            .collect(),
+    )
+}
+
+/// Compare two tables (see the module doc).
+pub fn table_diff(a: &ValveCsv, b: &ValveCsv) -> TableDiff {
+    let (ca, cb) = (a.connections(), b.connections());
+    let x = a.angles();
+    let mut connections = Vec::new();
+    for c in ca.iter().filter(|c| cb.contains(c)) {
+        let ya = a.area(c).expect("listed");
+        let yb = on_a(a, b, c).expect("listed");
+        let max_abs = |u: &[f64]| {
+            u.iter()
+                .zip(&yb)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0f64, f64::max)
+        };
+        let integral: f64 = (1..x.len())
+            .map(|i| {
+                0.5 * ((ya[i] - yb[i]).abs() + (ya[i - 1] - yb[i - 1]).abs()) * (x[i] - x[i - 1])
+            })
+            .sum();
+        let mut best = (0.0, f64::INFINITY);
+        for k in -300..=300 {
+            let s = k as f64 * 0.01;
+            let sh = shifted(x, ya, s);
+            let e: f64 = sh.iter().zip(&yb).map(|(p, q)| (p - q).powi(2)).sum();
+            if e < best.1 {
+                best = (s, e);
+            }
+        }
+        connections.push(ConnectionDiff {
+            connection: c.clone(),
+            max_abs_diff_mm2: max_abs(ya),
+            integral_abs_diff_mm2_deg: integral,
+            best_shift_deg: best.0,
+            residual_after_shift_mm2: max_abs(&shifted(x, ya, best.0)),
+        });
+    }
+    TableDiff {
+        connections,
+        only_in_a: ca.iter().filter(|c| !cb.contains(c)).cloned().collect(),
+        only_in_b: cb.iter().filter(|c| !ca.contains(c)).cloned().collect(),
+    }
+}
+
+/// Write `table_diff.csv`, `table_diff.json` and `table_diff.svg` (one panel per connection).
+pub fn write_table_diff(
+    out: &Path,
+    a: &ValveCsv,
+    b: &ValveCsv,
+    diff: &TableDiff,
+) -> Result<Vec<PathBuf>, SimError> {
+    let conns: Vec<&str> = diff
+        .connections
+        .iter()
+        .map(|c| c.connection.as_str())
+        .collect();
+    let cols: Vec<(Vec<f64>, Vec<f64>)> = conns
+        .iter()
+        .map(|c| {
+            (
+                a.area(c).expect("common").to_vec(),
+                on_a(a, b, c).expect("common"),
+            )
+        })
+        .collect();
+    let mut s = String::from("angle_deg");
+    for c in &conns {
+        s.push_str(&format!(",{c}_A_area_mm2,{c}_B_area_mm2,{c}_diff_area_mm2"));
+    }
+    s.push('\n');
+    for (i, x) in a.angles().iter().enumerate() {
+        s.push_str(&format!("{x}"));
+        for (ya, yb) in &cols {
+            s.push_str(&format!(",{},{},{}", ya[i], yb[i], yb[i] - ya[i]));
+        }
+        s.push('\n');
+    }
+    let mut written = Vec::new();
+    let p = out.join("table_diff.csv");
+    write_text_atomic(&p, &s)?;
+    written.push(p);
+    let p = out.join("table_diff.json");
+    write_text_atomic(
+        &p,
+        &(serde_json::to_string_pretty(diff).expect("json") + "\n"),
+    )?;
+    written.push(p);
+    let charts: Vec<hydrosteer_plot::Chart> = conns
+        .iter()
+        .zip(&cols)
+        .map(|(c, (ya, yb))| {
+            let pts = |y: &[f64]| a.angles().iter().copied().zip(y.iter().copied()).collect();
+            hydrosteer_plot::Chart::new(*c, "relative angle (deg)", "area (mm²)")
+                .line("A", pts(ya))
+                .dashed_line("B", pts(yb))
+        })
+        .collect();
+    if !charts.is_empty() {
+        let p = out.join("table_diff.svg");
+        hydrosteer_plot::write_panels(&p, &charts, 3).map_err(|e| SimError::Output {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// One metric of one manoeuvre, A against B.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricDelta {
+    /// Manoeuvre (file stem).
+    pub manoeuvre: String,
+    /// Metric name (with unit).
+    pub metric: String,
+    /// Value for A.
+    pub a: f64,
+    /// Value for B.
+    pub b: f64,
+    /// B − A.
+    pub delta: f64,
+    /// 100 (B − A)/|A| (NaN when A is 0).
+    pub change_percent: f64,
+}
+
+/// Deltas of every study metric for one manoeuvre.
+pub fn metric_deltas(manoeuvre: &str, a: &RunRecord, b: &RunRecord) -> Vec<MetricDelta> {
+    a.metrics
+        .columns()
+        .iter()
+        .zip(b.metrics.columns())
+        .map(|((n, va), (_, vb))| MetricDelta {
+            manoeuvre: manoeuvre.to_string(),
+            metric: n.to_string(),
+            a: *va,
+            b: vb,
+            delta: vb - va,
+            change_percent: if va.abs() > 0.0 {
+                100.0 * (vb - va) / va.abs()
+            } else {
+                f64::NAN
+            },
+        })
+        .collect()
+}
+
+/// Write `metric_deltas.csv` and `metric_deltas.json`.
+pub fn write_deltas(out: &Path, deltas: &[MetricDelta]) -> Result<Vec<PathBuf>, SimError> {
+    let f = |x: f64| {
+        if x.is_finite() {
+            format!("{x}")
+        } else {
+            String::new()
+        }
+    };
+    let mut s = String::from("manoeuvre,metric,A,B,delta,change_percent\n");
+    for d in deltas {
+        s.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            d.manoeuvre,
+            d.metric,
+            f(d.a),
+            f(d.b),
+            f(d.delta),
+            f(d.change_percent)
+        ));
+    }
+    let json: Vec<serde_json::Value> = deltas
+        .iter()
+        .map(|d| {
+            let n = |x: f64| if x.is_finite() { serde_json::json!(x) } else { serde_json::Value::Null };
+            serde_json::json!({"manoeuvre": d.manoeuvre, "metric": d.metric, "A": n(d.a), "B": n(d.b),
+                "delta": n(d.delta), "change_percent": n(d.change_percent)})
+        })
+        .collect();
+    let (pc, pj) = (
+        out.join("metric_deltas.csv"),
+        out.join("metric_deltas.json"),
+    );
+    write_text_atomic(&pc, &s)?;
+    write_text_atomic(
+        &pj,
+        &(serde_json::to_string_pretty(&json).expect("json") + "\n"),
+    )?;
+    Ok(vec![pc, pj])
+}
+
+/// The loops of A (solid) and B (dashed), torque over A's peak.
+pub fn overlay_chart(title: &str, a: &RunRecord, b: &RunRecord) -> hydrosteer_plot::Chart {
+    let peak = Some(a.metrics.peak_torque_Nm)
+        .filter(|p| p.is_finite() && *p > 0.0)
+        .unwrap_or(1.0);
+    hydrosteer_plot::Chart::new(
+        title,
+        "steering-wheel angle (deg)",
+        "torque / peak of A (-)",
+    )
+    .line("A", super::report::normalised_loop(a, peak, 3000))
+    .dashed_line("B", super::report::normalised_loop(b, peak, 3000))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::valve_csv::Transform;
+    use super::*;
+
+    #[test]
+    fn a_shifted_curve_is_found_as_a_shift() {
+        let x: Vec<f64> = (0..=400).map(|i| -5.0 + 0.025 * i as f64).collect();
+        let a: Vec<f64> = x.iter().map(|v| (1.0 - v * v / 4.0).max(0.0)).collect();
+        let p: Vec<f64> = a.iter().map(|v| 4.0 * v).collect();
+        let d: Vec<f64> = a.iter().map(|v| if *v > 0.0 { 1.0 } else { 0.0 }).collect();
+        let ta = ValveCsv {
+            header: vec![
+                "angle_deg".into(),
+                "L-T_area_mm2".into(),
+                "L-T_perimeter_mm".into(),
+                "L-T_dh_mm".into(),
+            ],
+            columns: vec![x, a, p, d],
+        };
+        let mut tb = ta.clone();
+        tb.transform("L-T", Transform::Shift(0.5)).unwrap();
+        let diff = table_diff(&ta, &tb);
+        let c = &diff.connections[0];
+        assert!((c.best_shift_deg - 0.5).abs() < 1e-9, "{c:?}");
+        assert!(
+            c.residual_after_shift_mm2 < 1e-9 && c.max_abs_diff_mm2 > 0.2,
+            "{c:?}"
+        );
+        assert!(diff.only_in_a.is_empty() && diff.only_in_b.is_empty());
+    }
+}

@@ -1,0 +1,251 @@
+//! The outputs of a sweep: `metrics.csv` (one row per variant: the varied values, the study
+//! metrics, and every number of the run's own summary under `run.<key>`), `summary.txt`
+//! (what changed and by how much against the baseline) and `loops.svg` / `loops.png` (every
+//! variant's torque–angle loop, torque over the baseline's peak, as in paper Figs. 13-18;
+//! the baseline dashed).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::record::RunRecord;
+use crate::error::SimError;
+use crate::output::write_text_atomic;
+
+/// A variant that failed: id, name, message.
+pub type Failure = (String, String, String);
+
+/// Keys of the run summary that measure the computer, not the design: left out of
+/// `metrics.csv` so that a result does not depend on where or when it ran.
+pub const TIMING_KEYS: [&str; 2] = ["wall_time_s", "real_time_factor"];
+
+/// Numeric leaves of a JSON value as (dotted key, value), in document order.
+pub fn flatten_numbers(v: &serde_json::Value) -> Vec<(String, f64)> {
+    fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, f64)>) {
+        match v {
+            serde_json::Value::Number(n) => {
+                if let Some(x) = n.as_f64() {
+                    out.push((prefix.to_string(), x));
+                }
+            }
+            serde_json::Value::Bool(b) => out.push((prefix.to_string(), f64::from(u8::from(*b)))),
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    if prefix.is_empty() && TIMING_KEYS.contains(&k.as_str()) {
+                        continue;
+                    }
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(&key, x, out);
+                }
+            }
+            // Arrays (per-reversal lists, series) are summarised by the study metrics.
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", v, &mut out);
+    out
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        String::new()
+    }
+}
+
+/// The text of `metrics.csv`.
+pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
+    let mut params: Vec<String> = Vec::new();
+    let mut run_keys: Vec<String> = Vec::new();
+    for r in records {
+        for (p, _) in &r.labels {
+            if !params.contains(p) {
+                params.push(p.clone());
+            }
+        }
+        for (k, _) in flatten_numbers(&r.summary) {
+            if !run_keys.contains(&k) {
+                run_keys.push(k);
+            }
+        }
+    }
+    let metric_names: Vec<&str> = records
+        .first()
+        .map(|r| r.metrics.columns().iter().map(|(n, _)| *n).collect())
+        .unwrap_or_default();
+    let mut header = vec!["variant".to_string(), "name".into(), "status".into()];
+    header.extend(params.iter().cloned());
+    header.extend(metric_names.iter().map(|s| s.to_string()));
+    header.extend(run_keys.iter().map(|k| format!("run.{k}")));
+    let mut s = header
+        .iter()
+        .map(|h| csv_field(h))
+        .collect::<Vec<_>>()
+        .join(",")
+        + "\n";
+    for r in records {
+        let mut row = vec![csv_field(&r.id), csv_field(&r.name), "ok".to_string()];
+        for p in &params {
+            row.push(csv_field(
+                r.labels
+                    .iter()
+                    .find(|(n, _)| n == p)
+                    .map_or("", |(_, v)| v.as_str()),
+            ));
+        }
+        row.extend(r.metrics.columns().iter().map(|(_, v)| num(*v)));
+        let flat = flatten_numbers(&r.summary);
+        for k in &run_keys {
+            row.push(
+                flat.iter()
+                    .find(|(n, _)| n == k)
+                    .map_or(String::new(), |(_, v)| num(*v)),
+            );
+        }
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    for (id, name, e) in failures {
+        let mut row = vec![
+            csv_field(id),
+            csv_field(name),
+            csv_field(&format!("error: {e}")),
+        ];
+        row.resize(header.len(), String::new());
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+fn percent(x: f64, base: f64) -> String {
+    if !(x.is_finite() && base.is_finite()) {
+        return "n/a".into();
+    }
+    if base.abs() < 1e-12 {
+        return format!("{:+.4}", x - base);
+    }
+    format!("{:+.1} %", 100.0 * (x - base) / base.abs())
+}
+
+/// The text of `summary.txt`.
+pub fn summary_text(title: &str, records: &[RunRecord], failures: &[Failure]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{title}");
+    let _ = writeln!(
+        s,
+        "{} variants run, {} failed\n",
+        records.len(),
+        failures.len()
+    );
+    let Some(base) = records.iter().find(|r| r.id == "v000") else {
+        let _ = writeln!(s, "no baseline result: no comparison");
+        return s;
+    };
+    let _ = writeln!(s, "baseline (v000):");
+    for (n, v) in base.metrics.columns() {
+        let _ = writeln!(s, "  {n:<30} {}", num(v));
+    }
+    let _ = writeln!(s, "\nchange against the baseline:");
+    let shown = [
+        "peak_torque_Nm",
+        "loop_area_J_per_cycle",
+        "reversal_step_Nm",
+        "sign_change_travel_deg",
+        "sign_change_slope_Nm_per_deg",
+        "fall_from_peak_Nm",
+        "return_drive_torque_Nm",
+    ];
+    let bm = base.metrics.columns();
+    for r in records.iter().filter(|r| r.id != "v000") {
+        let _ = writeln!(s, "  {} {}:", r.id, r.name);
+        for (n, v) in r.metrics.columns() {
+            if !shown.contains(&n) {
+                continue;
+            }
+            let b = bm.iter().find(|(m, _)| *m == n).map_or(f64::NAN, |x| x.1);
+            let _ = writeln!(s, "    {n:<30} {:>12} ({})", num(v), percent(v, b));
+        }
+    }
+    for (id, name, e) in failures {
+        let _ = writeln!(s, "  {id} {name}: FAILED: {e}");
+    }
+    s
+}
+
+/// Points (angle deg, T / peak) of a record from its first reversal on (the start from rest
+/// left out, as for the peak), at most about `max` of them.
+pub fn normalised_loop(r: &RunRecord, peak: f64, max: usize) -> Vec<(f64, f64)> {
+    let s = &r.series;
+    let from = super::metrics::first_reversal(&s.sw_angle_deg);
+    let stride = ((s.time_s.len() - from) / max.max(1)).max(1);
+    (from..s.time_s.len())
+        .step_by(stride)
+        .map(|i| (s.sw_angle_deg[i], s.sw_torque_nm[i] / peak))
+        .collect()
+}
+
+/// The overlay chart of all loops, torque over the baseline's peak.
+pub fn loops_chart(title: &str, records: &[RunRecord]) -> hydrosteer_plot::Chart {
+    let peak = records
+        .iter()
+        .find(|r| r.id == "v000")
+        .map(|r| r.metrics.peak_torque_Nm)
+        .filter(|p| p.is_finite() && *p > 0.0)
+        .unwrap_or(1.0);
+    let mut chart = hydrosteer_plot::Chart::new(
+        title,
+        "steering-wheel angle (deg)",
+        "torque / baseline peak (-)",
+    );
+    for r in records {
+        let pts = normalised_loop(r, peak, 3000);
+        chart = if r.id == "v000" {
+            chart.dashed_line("baseline", pts)
+        } else {
+            chart.line(r.name.clone(), pts)
+        };
+    }
+    chart
+}
+
+/// Write `metrics.csv`, `summary.txt`, `loops.svg`, `loops.png` into `out`.
+pub fn write_report(
+    out: &Path,
+    title: &str,
+    records: &[RunRecord],
+    failures: &[Failure],
+) -> Result<Vec<PathBuf>, SimError> {
+    let mut written = Vec::new();
+    let p = out.join("metrics.csv");
+    write_text_atomic(&p, &metrics_csv(records, failures))?;
+    written.push(p);
+    let p = out.join("summary.txt");
+    write_text_atomic(&p, &summary_text(title, records, failures))?;
+    written.push(p);
+    if !records.is_empty() {
+        let chart = loops_chart(title, records);
+        for ext in ["svg", "png"] {
+            let p = out.join(format!("loops.{ext}"));
+            hydrosteer_plot::write_chart(&p, &chart).map_err(|e| SimError::Output {
+                path: p.clone(),
+                message: e.to_string(),
+            })?;
+            written.push(p);
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,104 @@
+//! Running variants: in parallel (rayon, one variant per task), each through the cache.
+//!
+//! For each variant the input files are materialised and keyed ([`super::materialise`]); if
+//! `<cache>/runs/<key>/record.json` exists with that key, it is the result (the inputs are
+//! byte-for-byte those of the earlier run, with the same build); otherwise the files are
+//! written there, the simulator is called on that folder, and the record is written beside
+//! them. A failing variant does not stop the others.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use super::materialise::Base;
+use super::metrics::StudyMetrics;
+use super::record::{LoopSeries, RunRecord};
+use super::sweep_file::Variant;
+use crate::error::SimError;
+
+/// What the simulator gives for one run folder.
+#[derive(Debug, Clone)]
+pub struct SimOutput {
+    /// Wheel series.
+    pub series: LoopSeries,
+    /// The run's summary (as `steer run` writes it).
+    pub summary: serde_json::Value,
+}
+
+/// The simulator: loads `model.toml`, `tractor.toml`, `manoeuvre.toml` from the folder and runs.
+pub type Simulate<'a> = dyn Fn(&Path) -> Result<SimOutput, SimError> + Sync + 'a;
+
+/// One variant's outcome.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The record (named after this variant).
+    pub record: RunRecord,
+    /// Taken from the cache, not run.
+    pub cached: bool,
+    /// The run folder in the cache.
+    pub dir: PathBuf,
+}
+
+/// Run one variant through the cache.
+pub fn run_one(
+    base: &Base,
+    variant: &Variant,
+    cache: &Path,
+    simulate: &Simulate<'_>,
+) -> Result<Outcome, SimError> {
+    let m = base.materialise(&variant.changes, cache)?;
+    let dir = cache.join("runs").join(&m.key);
+    let named = |mut r: RunRecord| {
+        r.id = variant.id.clone();
+        r.name = variant.name.clone();
+        r.labels = variant.labels.clone();
+        r
+    };
+    if dir.join("record.json").is_file()
+        && let Ok(r) = RunRecord::read(&dir)
+        && r.key == m.key
+    {
+        return Ok(Outcome {
+            record: named(r),
+            cached: true,
+            dir,
+        });
+    }
+    m.write(&dir)?;
+    let out = simulate(&dir)?;
+    let s = &out.series;
+    let record = RunRecord {
+        id: variant.id.clone(),
+        name: variant.name.clone(),
+        labels: variant.labels.clone(),
+        key: m.key.clone(),
+        metrics: StudyMetrics::from_series(&s.time_s, &s.sw_angle_deg, &s.sw_torque_nm),
+        summary: out.summary,
+        series: out.series,
+    };
+    record.write(&dir)?;
+    Ok(Outcome {
+        record,
+        cached: false,
+        dir,
+    })
+}
+
+/// Run `variants` in parallel on the current rayon pool; `progress` is called after each.
+pub fn run_variants(
+    base: &Base,
+    variants: &[Variant],
+    cache: &Path,
+    simulate: &Simulate<'_>,
+    progress: &(dyn Fn(&Variant, &Result<Outcome, SimError>) + Sync),
+) -> Vec<Result<Outcome, SimError>> {
+    variants
+        .par_iter()
+        .with_max_len(1)
+        .map(|v| {
+            let r = run_one(base, v, cache, simulate);
+            progress(v, &r);
+            r
+        })
+        .collect()
+}

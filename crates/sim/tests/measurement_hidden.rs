@@ -1,0 +1,253 @@
+//! Hidden effects: a synthetic campaign (Table 1 conditions, shortened; 200 Hz; noise) made
+//! by the model with an effect switched on at a magnitude drawn from a seed; `diagnose` must
+//! name it first and `fit --with` it must cut the RMS torque error ≥ 5× and to within 1.5× the
+//! noise. Effects outside the library must not be named with confidence. The sweep over every
+//! effect of the library is the ignored test `every_effect_of_the_library` (run it with
+//! `--ignored`); the regular tests draw one effect from the seed.
+
+mod common;
+
+use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::channel::Channel;
+use hydrosteer_sim::measurement::diagnose::{Confidence, DiagnoseOptions, diagnose};
+use hydrosteer_sim::measurement::errors::rms;
+use hydrosteer_sim::measurement::fit::{FitOptions, fit};
+use hydrosteer_sim::measurement::synthetic_campaign::{
+    Spec, generate, hidden_effects, library, write_campaign,
+};
+use hydrosteer_sim::model::Model;
+use hydrosteer_sim::rig::Rig;
+
+const SEED: u64 = 20261213;
+
+fn seed() -> u64 {
+    std::env::var("HYDROSTEER_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SEED)
+}
+
+fn rig() -> Rig {
+    assert!(
+        common::real_tables(),
+        "areas/ tables missing: generate them with flowareas (README)"
+    );
+    let mut rig = Rig::load(&common::repo().join("sim/rig/table1.toml")).unwrap();
+    if let Some(r) = std::env::var("HYDROSTEER_GEN_RTOL").ok().and_then(|s| s.parse().ok()) {
+        rig.solver.rtol = r;
+    }
+    rig
+}
+
+type Perturb = dyn Fn(f64, f64, Channel, f64) -> f64 + Sync;
+
+/// Generate and load a campaign from `truth` in a temp dir.
+fn campaign(
+    rig: &Rig,
+    truth: &Model,
+    spec: &Spec,
+    perturb: Option<&Perturb>,
+) -> (Campaign, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let runs = generate(rig, truth, spec, perturb).unwrap();
+    let path = write_campaign(dir.path(), &rig.path, &runs, "synthetic", &[]).unwrap();
+    let mut c = Campaign::load(&path).unwrap();
+    if let Some(r) = std::env::var("HYDROSTEER_FIT_RTOL").ok().and_then(|s| s.parse().ok()) {
+        c.rig.solver.rtol = r;
+    }
+    (c, dir)
+}
+
+struct Outcome {
+    named: Vec<String>,
+    confidence: Confidence,
+    before: f64,
+    after: f64,
+    noise: f64,
+}
+
+/// The test campaign: 50 and 150 bar at 10 rpm, 90° each way (two runs).
+fn quick(seed: u64) -> Spec {
+    let mut spec = Spec::short(seed);
+    spec.speeds.truncate(1);
+    spec
+}
+
+fn hidden(
+    rig: &Rig,
+    effects: &[&str],
+    seed: u64,
+    do_fit: bool,
+    perturb: Option<&Perturb>,
+) -> Outcome {
+    let (truth, set) = hidden_effects(&rig.model, effects, seed).unwrap();
+    let spec = quick(seed);
+    let (c, _dir) = campaign(rig, &truth, &spec, perturb);
+    let t = std::time::Instant::now();
+    let d = diagnose(&c, &rig.model, DiagnoseOptions::default()).unwrap();
+    println!(
+        "hidden {set:?}: diagnose {:.1} s: named {:?} ({}), {}",
+        t.elapsed().as_secs_f64(),
+        d.named,
+        d.confidence.label(),
+        d.statement
+    );
+    for r in &d.rounds {
+        for cand in &r.candidates {
+            println!(
+                "   {:?} {:<18} screened {:5.1} % refit {:>6} ΔBIC {:+.0} [{} evals, {:.1} s] {}",
+                r.included,
+                cand.name,
+                100.0 * cand.screened,
+                cand.refitted
+                    .map_or("-".into(), |f| format!("{:.1} %", 100.0 * f)),
+                cand.delta_bic,
+                cand.evaluations,
+                cand.seconds,
+                cand.signature
+            );
+        }
+    }
+    for reason in &d.reasons {
+        println!("   reason: {reason}");
+    }
+    let (mut before, mut after) = (f64::NAN, f64::NAN);
+    if do_fit {
+        let with: Vec<String> = effects.iter().map(|s| s.to_string()).collect();
+        let t = std::time::Instant::now();
+        let f = fit(&c, &rig.model, &with, FitOptions::default()).unwrap();
+        let torque = |s: &[f64]| rms(&f.labels, s, |l| l.channel == Channel::SwTorque);
+        before = torque(&f.before);
+        after = torque(&f.after);
+        println!(
+            "   fit {:.1} s, {} iterations, {} evaluations: torque RMS {before:.4} → {after:.4} N·m (noise {}); {:?}",
+            t.elapsed().as_secs_f64(),
+            f.iterations,
+            f.evaluations,
+            spec.noise.torque_nm,
+            f.parameters
+                .iter()
+                .map(|p| format!("{} = {:.4e} ± {:.1e}", p.free.key, p.value, p.sigma))
+                .collect::<Vec<_>>()
+        );
+    }
+    Outcome {
+        named: d.named,
+        confidence: d.confidence,
+        before,
+        after,
+        noise: spec.noise.torque_nm,
+    }
+}
+
+fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
+    for (k, e) in effects.iter().enumerate() {
+        assert!(
+            o.named.iter().any(|n| n == e),
+            "{e} not named: {:?}",
+            o.named
+        );
+        if k == 0 && effects.len() == 1 {
+            assert_eq!(o.named[0], *e);
+        }
+    }
+    assert!(o.confidence > Confidence::None);
+    assert!(
+        o.before >= 5.0 * o.after,
+        "fit cut the RMS torque error only {:.2}×",
+        o.before / o.after
+    );
+    assert!(
+        o.after <= 1.5 * o.noise,
+        "RMS torque error after the fit {:.4} N·m above 1.5× noise {}",
+        o.after,
+        o.noise
+    );
+}
+
+#[test]
+fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
+    let rig = rig();
+    let lib = library();
+    let s = seed();
+    let effect = lib[(s % lib.len() as u64) as usize];
+    let o = hidden(&rig, &[effect], s, true, None);
+    check_named_and_fitted(&o, &[effect]);
+}
+
+#[test]
+#[ignore = "sweep over the whole library (minutes): cargo test --release --test measurement_hidden -- --ignored"]
+fn every_effect_of_the_library() {
+    let rig = rig();
+    let mut failures = Vec::new();
+    for (k, e) in library().iter().enumerate() {
+        let o = hidden(&rig, &[e], seed() + k as u64, true, None);
+        let ok = std::panic::catch_unwind(|| check_named_and_fitted(&o, &[e]));
+        println!(
+            "SWEEP {e}: named {:?} ({:?}) torque {:.4} → {:.4} N·m: {}",
+            o.named,
+            o.confidence,
+            o.before,
+            o.after,
+            if ok.is_ok() { "pass" } else { "FAIL" }
+        );
+        if ok.is_err() {
+            failures.push(e.to_string());
+        }
+    }
+    assert!(failures.is_empty(), "failed: {failures:?}");
+}
+
+#[test]
+fn model_against_its_own_data_has_nothing_to_explain() {
+    let rig = rig();
+    let mut spec = quick(seed());
+    spec.reliefs.truncate(1);
+    if std::env::var("HYDROSTEER_NO_ANGLE_NOISE").is_ok() {
+        spec.noise.angle_deg = 0.0;
+    }
+    let (c, _dir) = campaign(&rig, &rig.model, &spec, None);
+    let cmp = hydrosteer_sim::measurement::compare::compare(&c, &rig.model).unwrap();
+    for e in cmp.errors.iter().take(40) {
+        println!(
+            "  {} {} {} n={} rms={:.4} bias={:+.4} noise={:.4} share={:.2}",
+            e.channel, e.group, e.value, e.n, e.rms, e.bias, e.noise, e.share
+        );
+    }
+    let d = diagnose(&c, &rig.model, DiagnoseOptions::default()).unwrap();
+    println!(
+        "own data: χ²/n {:.3} → {:.3}: {}",
+        d.chi2_initial, d.chi2_baseline, d.statement
+    );
+    assert!(d.chi2_initial < 1.5, "χ²/n {:.3}", d.chi2_initial);
+    assert_eq!(d.confidence, Confidence::None);
+    assert!(d.named.is_empty());
+}
+
+#[test]
+fn two_hidden_effects_are_both_named() {
+    let rig = rig();
+    let effects = ["spring_asymmetry", "pressure_friction"];
+    let o = hidden(&rig, &effects, seed() + 1, true, None);
+    check_named_and_fitted(&o, &effects);
+}
+
+/// Gerotor commutation ripple, 42 (= N(N−1), N = 7) periods per revolution of the wheel, on
+/// the torque: not in the library.
+#[test]
+fn an_effect_outside_the_library_is_not_named_with_confidence() {
+    let rig = rig();
+    let ripple = |_t: f64, angle_deg: f64, c: Channel, v: f64| {
+        if c == Channel::SwTorque {
+            v + 0.1 * (42.0 * angle_deg.to_radians()).sin()
+        } else {
+            v
+        }
+    };
+    let o = hidden(&rig, &[], seed(), false, Some(&ripple));
+    assert!(
+        o.confidence < Confidence::High,
+        "named {:?} with high confidence for a ripple outside the library",
+        o.named
+    );
+}

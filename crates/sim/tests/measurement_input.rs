@@ -1,0 +1,171 @@
+//! Bad measurement input gets a clear error naming the file, line and column (or an explicit,
+//! reported masking), never a silent guess.
+
+mod common;
+
+use std::path::Path;
+
+use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::channel::Channel;
+use hydrosteer_sim::measurement::summary_table;
+use hydrosteer_sim::measurement::time_series::{Missing, read_from};
+
+fn err(csv: &str, missing: Missing) -> String {
+    read_from(csv.as_bytes(), Path::new("runs/a.csv"), missing)
+        .unwrap_err()
+        .to_string()
+}
+
+const HEAD: &str = "time_s,sw_angle_deg,sw_torque_Nm,p_L_bar\n";
+
+#[test]
+fn missing_values_are_errors_or_reported_masks() {
+    let csv = format!("{HEAD}0,0,0.1,0\n0.01,0.1,,1\n0.02,0.2,0.3,2\n0.03,0.3,0.3,NaN\n");
+    let e = err(&csv, Missing::Error);
+    assert!(
+        e.contains("runs/a.csv")
+            && e.contains("line 3, column 3 (`sw_torque_Nm`)")
+            && e.contains("missing"),
+        "{e}"
+    );
+    let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Mask).unwrap();
+    assert_eq!(ts.masked.len(), 2);
+    assert_eq!(
+        (ts.masked[0].line, ts.masked[0].channel),
+        (3, Channel::SwTorque)
+    );
+    assert_eq!(ts.masked[1].line, 5);
+    assert!(ts.get(Channel::SwTorque).unwrap()[1].is_nan());
+    // the driving angle can never be masked
+    let csv = format!("{HEAD}0,0,0.1,0\n0.01,,0.2,1\n0.02,0.2,0.3,2\n");
+    let e = err(&csv, Missing::Mask);
+    assert!(
+        e.contains("line 3, column 2 (`sw_angle_deg`)") && e.contains("cannot be masked"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unsorted_and_repeated_times_are_errors_with_the_line() {
+    let e = err(
+        &format!("{HEAD}0,0,0,0\n0.02,0,0,0\n0.01,0,0,0\n"),
+        Missing::Error,
+    );
+    assert!(e.contains("line 4, column 1 (`time_s`): unsorted"), "{e}");
+    let e = err(
+        &format!("{HEAD}0,0,0,0\n0.01,0,0,0\n0.01,0,0,0\n"),
+        Missing::Error,
+    );
+    assert!(e.contains("line 4, column 1 (`time_s`): repeated"), "{e}");
+    let e = err(
+        &format!("{HEAD}0,0,0,0\n,0,0,0\n0.02,0,0,0\n"),
+        Missing::Mask,
+    );
+    assert!(e.contains("line 3") && e.contains("missing time"), "{e}");
+}
+
+#[test]
+fn unknown_channels_and_wrong_units_are_named() {
+    let e = err(
+        "time_s,sw_angle_deg,wheel_speed_rpm\n0,0,0\n",
+        Missing::Error,
+    );
+    assert!(
+        e.contains("line 1, column 3 (`wheel_speed_rpm`): unknown channel"),
+        "{e}"
+    );
+    assert!(e.contains("sw_torque_Nm"), "lists the known channels: {e}");
+    let e = err("time_s,sw_angle_deg,p_L_psi\n0,0,0\n", Missing::Error);
+    assert!(
+        e.contains("column 3 (`p_L_psi`)") && e.contains("`p_L_bar`"),
+        "{e}"
+    );
+    let e = err("time_s,sw_angle_rad\n0,0\n", Missing::Error);
+    assert!(e.contains("`sw_angle_deg`"), "{e}");
+    let e = err("time_ms,sw_angle_deg\n0,0\n", Missing::Error);
+    assert!(e.contains("`time_s`"), "{e}");
+    let e = err("time_s,sw_torque_Nm\n0,0\n1,0\n2,0\n", Missing::Error);
+    assert!(e.contains("no `sw_angle_deg` column"), "{e}");
+    let e = err(&format!("{HEAD}0,0,abc,0\n"), Missing::Error);
+    assert!(
+        e.contains("line 2, column 3 (`sw_torque_Nm`): `abc` is not a number"),
+        "{e}"
+    );
+    let e = err(&format!("{HEAD}0,0,0\n"), Missing::Error);
+    assert!(e.contains("line 2"), "ragged row: {e}");
+}
+
+#[test]
+fn summary_tables_and_campaign_files_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.csv");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Error)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("t.csv") && e.contains("line 2, column 4 (`torque_ccw_Nm`): missing"),
+        "{e}"
+    );
+    assert_eq!(
+        summary_table::read(&p, Missing::Mask).unwrap().masked.len(),
+        1
+    );
+    std::fs::write(
+        &p,
+        "speed_rad_s,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Error)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`speed_rpm`"), "{e}");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n1,100,1.3,1\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Error)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 3") && e.contains("repeats line 2"), "{e}");
+
+    // campaign: wrong unit, unknown key, missing setup, vehicle runs
+    let rig = common::repo().join("sim/campaigns/short_rig.toml");
+    std::fs::write(
+        dir.path().join("a.csv"),
+        "time_s,sw_angle_deg\n0,0\n1,1\n2,2\n",
+    )
+    .unwrap();
+    let write = |body: &str| {
+        let c = dir.path().join("c.toml");
+        std::fs::write(&c, format!("rig = {:?}\n{body}", rig.to_string_lossy())).unwrap();
+        Campaign::load(&c).map(|_| ()).unwrap_err().to_string()
+    };
+    let e = write("[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 psi\"\n");
+    assert!(e.contains("run[0].relief") && e.contains("psi"), "{e}");
+    let e = write("[[run]]\nname = \"a\"\ncsv = \"a.csv\"\n");
+    assert!(e.contains("run[0].relief") && e.contains("missing"), "{e}");
+    let e =
+        write("[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\nspeed = \"1 rpm\"\n");
+    assert!(e.contains("c.toml") && e.contains("line"), "{e}");
+    let e = write(
+        "[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nsetup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
+    );
+    assert!(e.contains("vehicle runs are not supported"), "{e}");
+    let e = write(
+        "[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\noil_temperature = \"45\"\n",
+    );
+    assert!(e.contains("oil_temperature") && e.contains("unit"), "{e}");
+    std::fs::write(&p, "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n").unwrap();
+    let e = write("[[summary]]\ntable = \"t.csv\"\n");
+    assert!(e.contains("torque_uncertainty"), "{e}");
+    let e = write("[noise]\nsw_torque_Nm = \"0.01 bar\"\n");
+    assert!(e.contains("noise.sw_torque_Nm"), "{e}");
+    let e = write("");
+    assert!(e.contains("no [[run]]"), "{e}");
+}

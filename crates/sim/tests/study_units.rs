@@ -1,0 +1,345 @@
+//! Sweep files, variants, cache, shards and reports, with a stand-in simulator (fast; the
+//! tractor itself is exercised in study_tractor.rs).
+
+mod study_common;
+
+use std::path::Path;
+
+use hydrosteer_sim::SimError;
+use hydrosteer_sim::study::materialise::Base;
+use hydrosteer_sim::study::report::{metrics_csv, write_report};
+use hydrosteer_sim::study::runner::{Outcome, run_variants};
+use hydrosteer_sim::study::shard::{Shard, merge, write_shard};
+use hydrosteer_sim::study::sweep_file::SweepFile;
+use study_common::{FakeSim, copy_inputs, repo};
+
+fn write_sweep(dir: &Path, body: &str) -> std::path::PathBuf {
+    let p = dir.join("sweep.toml");
+    std::fs::write(
+        &p,
+        format!("tractor = \"tractor.toml\"\nmanoeuvre = \"sine.toml\"\n{body}"),
+    )
+    .unwrap();
+    p
+}
+
+fn run_all(
+    sweep: &SweepFile,
+    cache: &Path,
+    sim: &FakeSim,
+    shard: Shard,
+) -> Vec<Result<Outcome, SimError>> {
+    let base = Base::load(&sweep.tractor, &sweep.manoeuvre, sweep.geometry.as_deref()).unwrap();
+    let owned = shard.select(&sweep.variants());
+    run_variants(&base, &owned, cache, &|d| sim.run(d), &|_, _| {})
+}
+
+#[test]
+fn shipped_sweeps_load_and_expand() {
+    let dir = repo().join("sim/sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let s = SweepFile::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        let v = s.variants();
+        assert!(v.len() >= 3, "{}", p.display());
+        assert_eq!(v[0].name, "baseline");
+        assert!(
+            s.tractor.is_file() && s.manoeuvre.is_file(),
+            "{}",
+            p.display()
+        );
+        n += 1;
+    }
+    assert!(n >= 8, "the paper's Figs. 13-18 each need a sweep file");
+}
+
+#[test]
+fn grid_zip_ranges_mirrors_and_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        r#"
+[[parameter]]
+name = "c"
+keys = ["model.column.friction.coulomb"]
+range = { from = "0.05 N·m", to = "0.07 N·m", steps = 3 }
+[[parameter]]
+name = "shift"
+keys = ["table.LG-L.shift"]
+mirror_keys = ["table.RG-R.shift"]
+values = ["0.5 deg", "-0.25 deg"]
+"#,
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let v = s.variants();
+    assert_eq!(v.len(), 1 + 3 * 2);
+    assert_eq!(v[2].name, "c = 0.05 N·m, shift = -0.25 deg");
+    // The mirror key gets the negated angle.
+    let mirror = v[1]
+        .changes
+        .iter()
+        .find(|c| format!("{:?}", c.target).contains("RG-R"))
+        .unwrap();
+    assert_eq!(mirror.value.as_str(), Some("-0.5 deg"));
+    let zip = write_sweep(
+        dir.path(),
+        r#"combine = "zip"
+[[parameter]]
+keys = ["spring.scale"]
+values = [0.5, 2.0]
+[[parameter]]
+keys = ["model.column.inertia"]
+values = ["0.02 kg·m²"]
+"#,
+    );
+    let e = SweepFile::load(&zip).unwrap_err().to_string();
+    assert!(e.contains("sweep.toml") && e.contains("zip"), "{e}");
+    for (body, expect) in [
+        (
+            "[[parameter]]\nkeys = [\"wheel.amplitude\"]\nvalues = [1]",
+            "namespace",
+        ),
+        (
+            "[[parameter]]\nkeys = [\"table.LS-T.shift\"]\nvalues = [0.5]",
+            "angle",
+        ),
+        (
+            "[[parameter]]\nkeys = [\"spring.scale\"]\nvalues = [\"2 deg\"]",
+            "ratio",
+        ),
+        (
+            "[[parameter]]\nkeys = [\"geometry.valve.sectors\"]\nvalues = [3]",
+            "geometry =",
+        ),
+        (
+            "[[parameter]]\nkeys = [\"spring.scale\"]\nvalues = [1]\nop = \"mul\"",
+            "op",
+        ),
+        ("[[parameter]]\nkeys = [\"spring.scale\"]", "values"),
+    ] {
+        let p = write_sweep(dir.path(), body);
+        let e = SweepFile::load(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("sweep.toml") && e.contains(expect),
+            "{body}: {e}"
+        );
+    }
+}
+
+#[test]
+fn cache_reruns_exactly_what_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tractor, _) = copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        r#"
+[fixed]
+"manoeuvre.duration" = "6 s"
+[[parameter]]
+name = "spring"
+keys = ["spring.scale"]
+values = [0.5, 2.0]
+"#,
+    );
+    let cache = dir.path().join("cache");
+    let sim = FakeSim::new();
+    let s = SweepFile::load(&p).unwrap();
+    let first: Vec<Outcome> = run_all(&s, &cache, &sim, Shard::ALL)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(sim.calls(), 3);
+    assert!(first.iter().all(|o| !o.cached));
+    // The spring scale reaches the result: peak torque grows with it.
+    let peaks: Vec<f64> = first
+        .iter()
+        .map(|o| o.record.metrics.peak_torque_Nm)
+        .collect();
+    assert!(peaks[1] < peaks[0] && peaks[0] < peaks[2], "{peaks:?}");
+    // Unchanged: nothing reruns, and the results are the same.
+    let again: Vec<Outcome> = run_all(&s, &cache, &sim, Shard::ALL)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(sim.calls(), 3);
+    assert!(again.iter().all(|o| o.cached));
+    for (a, b) in first.iter().zip(&again) {
+        assert_eq!(a.record.key, b.record.key);
+        assert_eq!(a.record.series, b.record.series);
+    }
+    // Each kind of input, changed, reruns every variant that depends on it.
+    let edits: [(&str, &str, &str); 3] = [
+        ("leaf_spring.csv", "15,2.7500", "15,2.7600"),
+        (
+            "baseline.toml",
+            "coulomb = \"0.08844 N·m\"",
+            "coulomb = \"0.08 N·m\"",
+        ),
+        ("tractor.toml", "mass = \"8500 kg\"", "mass = \"8600 kg\""),
+    ];
+    let mut calls = 3;
+    for (file, from, to) in edits {
+        let f = dir.path().join(file);
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(text.contains(from), "{file}: {from}");
+        std::fs::write(&f, text.replace(from, to)).unwrap();
+        let r: Vec<Outcome> = run_all(&SweepFile::load(&p).unwrap(), &cache, &sim, Shard::ALL)
+            .into_iter()
+            .map(Result::unwrap)
+            .collect();
+        calls += 3;
+        assert_eq!(sim.calls(), calls, "{file}");
+        assert!(r.iter().all(|o| !o.cached), "{file}");
+    }
+    // The sweep's own values: a changed value reruns only that variant.
+    std::fs::write(
+        &p,
+        std::fs::read_to_string(&p).unwrap().replace("2.0]", "2.5]"),
+    )
+    .unwrap();
+    let r: Vec<Outcome> = run_all(&SweepFile::load(&p).unwrap(), &cache, &sim, Shard::ALL)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(sim.calls(), calls + 1);
+    assert_eq!(
+        r.iter().map(|o| o.cached).collect::<Vec<_>>(),
+        [true, true, false]
+    );
+    // A tampered cache record (key mismatch) is not trusted.
+    let rec = r[2].dir.join("record.json");
+    let text = std::fs::read_to_string(&rec).unwrap();
+    std::fs::write(&rec, text.replace(&r[2].record.key, "0000")).unwrap();
+    run_all(&SweepFile::load(&p).unwrap(), &cache, &sim, Shard::ALL);
+    assert_eq!(sim.calls(), calls + 2);
+    let _ = tractor;
+}
+
+#[test]
+fn sharded_and_merged_equals_unsharded() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        r#"
+[fixed]
+"manoeuvre.duration" = "6 s"
+[[parameter]]
+name = "spring"
+keys = ["spring.scale"]
+values = [0.5, 1.5, 2.0]
+[[parameter]]
+name = "friction"
+keys = ["model.column.friction.coulomb", "model.column.friction.breakaway"]
+op = "scale"
+values = [0.5, 2.0]
+"#,
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let title = "test";
+    let records = |rs: Vec<Result<Outcome, SimError>>| -> Vec<_> {
+        rs.into_iter().map(|r| r.unwrap().record).collect()
+    };
+    let whole = dir.path().join("whole");
+    let sim = FakeSim::new();
+    let all = records(run_all(&s, &dir.path().join("cache0"), &sim, Shard::ALL));
+    assert_eq!(all.len(), 7);
+    write_shard(&whole, &s, Shard::ALL, &s.variants(), &all, &[]).unwrap();
+    write_report(&whole, title, &all, &[]).unwrap();
+    let mut dirs = Vec::new();
+    for i in 1..=3 {
+        let shard = Shard { index: i, count: 3 };
+        let d = dir.path().join(format!("shard{i}"));
+        // Separate caches: each shard as an independent job.
+        let sim = FakeSim::new();
+        let rs = records(run_all(&s, &d.join("cache"), &sim, shard));
+        write_shard(&d, &s, shard, &shard.select(&s.variants()), &rs, &[]).unwrap();
+        dirs.push(d);
+    }
+    let (merged, failures) = merge(&s, &dirs).unwrap();
+    assert!(failures.is_empty());
+    assert_eq!(merged.len(), all.len());
+    for (a, b) in all.iter().zip(&merged) {
+        assert_eq!((&a.id, &a.key, &a.series), (&b.id, &b.key, &b.series));
+    }
+    assert_eq!(metrics_csv(&all, &[]), metrics_csv(&merged, &[]));
+    let out = dir.path().join("merged");
+    write_report(&out, title, &merged, &[]).unwrap();
+    for f in ["metrics.csv", "summary.txt"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(out.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A missing shard, a shard given twice, another sweep: errors that say so.
+    let e = merge(&s, &dirs[..2]).unwrap_err().to_string();
+    assert!(e.contains("3/3") && e.contains("missing"), "{e}");
+    let e = merge(&s, &[dirs[0].clone(), dirs[0].clone()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("twice"), "{e}");
+    std::fs::write(&p, std::fs::read_to_string(&p).unwrap() + "\n# edited\n").unwrap();
+    let e = merge(&SweepFile::load(&p).unwrap(), &dirs)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another version"), "{e}");
+}
+
+#[test]
+fn report_files_and_plots_from_synthetic_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        "[fixed]\n\"manoeuvre.duration\" = \"6 s\"\n[[parameter]]\nname = \"neutral\"\nkeys = [\"spring.neutral_width\"]\nvalues = [\"1 deg\", \"4 deg\"]\n",
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let sim = FakeSim::new();
+    let rs: Vec<_> = run_all(&s, &dir.path().join("cache"), &sim, Shard::ALL)
+        .into_iter()
+        .map(|r| r.unwrap().record)
+        .collect();
+    let out = dir.path().join("out");
+    let failures = vec![(
+        "v009".to_string(),
+        "broken".to_string(),
+        "solver failed".to_string(),
+    )];
+    let written = write_report(&out, "neutral", &rs, &failures).unwrap();
+    assert_eq!(written.len(), 4);
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.starts_with("variant,name,status,neutral,peak_torque_Nm"),
+        "{header}"
+    );
+    assert!(
+        header.contains("run.duration_s") && !header.contains("wall_time"),
+        "{header}"
+    );
+    assert_eq!(csv.lines().count(), 1 + 3 + 1);
+    assert!(csv.contains("error: solver failed"));
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    assert!(
+        summary.contains("v002 neutral = 4 deg") && summary.contains("%"),
+        "{summary}"
+    );
+    assert!(summary.contains("FAILED"));
+    // A wider neutral ramp: a less steep torque change where the torque crosses zero.
+    let slope = |i: usize| rs[i].metrics.sign_change_slope_Nm_per_deg;
+    assert!(
+        slope(2) < slope(1) && slope(1) < slope(0),
+        "{} {} {}",
+        slope(0),
+        slope(1),
+        slope(2)
+    );
+    let svg = std::fs::read_to_string(out.join("loops.svg")).unwrap();
+    assert!(svg.contains("baseline") && svg.contains("neutral = 4 deg"));
+}

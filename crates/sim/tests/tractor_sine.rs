@@ -1,0 +1,159 @@
+//! The paper's manoeuvre (Fig. 12: 75° · sin(2π · 0.2 Hz · t), 30 km/h, two cycles) on the
+//! whole tractor: the loop shape physics.md section 3 describes, and the volume and energy
+//! balances over the run.
+
+mod tractor_common;
+
+use hydrosteer_sim::vehicle::run::TractorRun;
+
+fn sine() -> TractorRun {
+    tractor_common::run("sine_75deg_0p2hz")
+}
+
+/// Mean torque over the samples with `lo ≤ t < hi`.
+fn mean_between(r: &TractorRun, lo: f64, hi: f64) -> f64 {
+    let (t, tq) = (
+        r.column("time_s").unwrap(),
+        r.column("sw_torque_Nm").unwrap(),
+    );
+    let v: Vec<f64> = t
+        .iter()
+        .zip(tq)
+        .filter(|(t, _)| **t >= lo && **t < hi)
+        .map(|(_, q)| *q)
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn sine_loop_has_the_papers_shape() {
+    let r = sine();
+    let m = &r.metrics;
+    let s = &r.summary;
+    println!(
+        "peaks {:+.3} / {:+.3} N·m, area {:.3} J/cycle ({:?}), symmetry {:?}",
+        m.peak_positive, m.peak_negative, m.area_per_cycle, m.cycle_areas, m.symmetry_error
+    );
+    for v in &s.reversals {
+        println!("{v:?}");
+    }
+    // four reversals at ±75° (t = 1.25, 3.75, 6.25, 8.75 s, a little later: the wheel lags)
+    assert_eq!(m.reversals.len(), 4, "{:?}", m.reversals);
+    for (k, rev) in m.reversals.iter().enumerate() {
+        let expect = 1.25 + 2.5 * k as f64;
+        assert!(
+            (rev.time - expect).abs() < 0.05,
+            "reversal {k} at {} s",
+            rev.time
+        );
+        let up = rev.angle > 0.0; // the wheel was turning left (positive) before this reversal
+        assert!((rev.angle.to_degrees().abs() - 75.0).abs() < 0.5);
+        // the torque steps against the old motion at the reversal...
+        assert!(
+            if up {
+                rev.torque_step < 0.0
+            } else {
+                rev.torque_step > 0.0
+            },
+            "reversal {k}: step {}",
+            rev.torque_step
+        );
+        // ...but keeps its sign for a while: the aligning moment returns the wheels, and the
+        // torque changes sign only after the valve has crossed its dead band
+        let travel = rev
+            .sign_change_travel
+            .unwrap_or_else(|| panic!("reversal {k}: the torque never changes sign"))
+            .to_degrees();
+        assert!(
+            travel > 1.0 && travel < 30.0,
+            "reversal {k}: sign change {travel}° after the reversal"
+        );
+        // the torque falls a little from its peak as the wheel slows to the extreme
+        assert!(
+            rev.fall_from_peak > 0.0 && rev.fall_from_peak < 0.5 * m.peak_positive,
+            "reversal {k}: fall {}",
+            rev.fall_from_peak
+        );
+    }
+    // torque rises quickly: a quarter second into each stroke it is at 80 % of its peak
+    let rising = mean_between(&r, 2.55, 2.65).abs();
+    assert!(rising > 0.8 * m.peak_negative.abs(), "{rising}");
+    // point symmetry, T_rising(θ) = −T_falling(−θ), on the last rising and falling branches
+    // over |θ| ≤ 60°. The spring (leaf_spring.csv), the valve table and the linkage (the lib's
+    // mirror test) are symmetric; what is left is the orbit commutation, whose phase differs
+    // between mirrored branches, and the differential cylinders, which take different oil per
+    // degree on the two sides of centre so that the wheels drift against the steering wheel by
+    // ≈0.2° per cycle. Away from the reversals the torque is flat in θ and that drift moves it
+    // by less than 1 % of the peak.
+    let (t, th, tq) = (
+        r.column("time_s").unwrap(),
+        r.column("sw_angle_deg").unwrap(),
+        r.column("sw_torque_Nm").unwrap(),
+    );
+    let branch = |lo: f64, hi: f64| {
+        let mut p: Vec<(f64, f64)> = (0..t.len())
+            .filter(|&i| t[i] > lo && t[i] < hi)
+            .map(|i| (th[i], tq[i]))
+            .collect();
+        p.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p
+    };
+    let at = |p: &[(f64, f64)], x: f64| {
+        let i = p.partition_point(|q| q.0 < x).clamp(1, p.len() - 1);
+        let s = (x - p[i - 1].0) / (p[i].0 - p[i - 1].0);
+        p[i - 1].1 + s * (p[i].1 - p[i - 1].1)
+    };
+    let (r2, r3, r4) = (
+        m.reversals[1].time,
+        m.reversals[2].time,
+        m.reversals[3].time,
+    );
+    let (rising, falling) = (branch(r2, r3), branch(r3, r4));
+    let peak = m.peak_positive.max(-m.peak_negative);
+    let sym = (-60..=60)
+        .map(|k| (at(&rising, k as f64) + at(&falling, -k as f64)).abs() / peak)
+        .fold(0.0, f64::max);
+    println!("point symmetry over |θ| ≤ 60°: {sym:.4} of the peak");
+    assert!(sym < 0.01, "point-symmetry error {sym}");
+    // and through the reversals the mirrored reversals agree: the sign changes within 0.5° of
+    // travel of one another (the drift above), the steps within 2 %
+    let travels: Vec<f64> = m
+        .reversals
+        .iter()
+        .map(|v| v.sign_change_travel.unwrap().to_degrees())
+        .collect();
+    let spread = travels.iter().cloned().fold(f64::MIN, f64::max)
+        - travels.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread < 0.5, "sign-change travels {travels:?}");
+    let steps: Vec<f64> = m.reversals.iter().map(|v| v.torque_step.abs()).collect();
+    let s_max = steps.iter().cloned().fold(f64::MIN, f64::max);
+    let s_min = steps.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(s_max / s_min - 1.0 < 0.02, "steps {steps:?}");
+    // the two cycles repeat: the loop areas within 1 % of each other
+    assert_eq!(m.cycle_areas.len(), 2, "{:?}", m.cycle_areas);
+    assert!((m.cycle_areas[0] / m.cycle_areas[1] - 1.0).abs() < 0.01);
+    assert!(m.area_per_cycle > 0.0);
+}
+
+#[test]
+fn sine_volume_and_energy_balance_within_a_tenth_of_a_percent() {
+    let r = sine();
+    let (v, e) = (&r.summary.volume_balance, &r.summary.energy_balance);
+    println!("{v:#?}\n{e:#?}");
+    assert!(v.pump_m3 > 1e-4, "the pump delivered {} m³", v.pump_m3);
+    assert!(
+        v.relative_error.abs() < 1e-3,
+        "volume: {:e}",
+        v.relative_error
+    );
+    // every sink is really there: losses dominate, the tyres and friction take their share
+    assert!(e.tyre_J > 1.0 && e.friction_loss_J > 1.0 && e.orifice_loss_J > 0.5 * e.pump_J);
+    assert!(
+        e.relative_error.abs() < 1e-3,
+        "energy: {:e}",
+        e.relative_error
+    );
+    // the loop area is the driver's work per cycle, which the energy balance integrates too
+    let cycles = r.metrics.cycle_areas.len() as f64;
+    assert!(cycles >= 1.0);
+}

@@ -1,0 +1,136 @@
+//! `steer compare | diagnose | fit` end to end on the shipped Table 2 campaign (short-stroke
+//! rig copy, to stay quick), and bad input: one message, non-zero exit, no partial output.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn steer(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_steer"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The Table 2 campaign on the short-stroke rig, in a temp dir.
+fn table2_campaign(dir: &Path) -> PathBuf {
+    std::fs::copy(
+        repo().join("sim/campaigns/table2.csv"),
+        dir.join("table2.csv"),
+    )
+    .unwrap();
+    let c = dir.join("c.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "rig = {:?}\n[[summary]]\ntable = \"table2.csv\"\ntorque_uncertainty = \"0.01 N·m\"\n",
+            repo()
+                .join("sim/campaigns/short_rig.toml")
+                .to_string_lossy()
+        ),
+    )
+    .unwrap();
+    c
+}
+
+#[test]
+fn compare_and_fit_on_table2_write_their_outputs() {
+    if !repo().join("areas/rotary_valve.csv").is_file() {
+        panic!("areas/ tables missing: generate them with flowareas (README)");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let model = repo().join("sim/models/baseline.toml");
+    let out = dir.path().join("cmp");
+    let o = steer(&[
+        "compare",
+        c.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("depends on direction"), "{err}");
+    for f in ["errors.csv", "summary.json", "summary_rows.csv"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let out = dir.path().join("fit");
+    let o = steer(&[
+        "fit",
+        c.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--with",
+        "spring_asymmetry",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // the written model loads (the command reads it back) and has the effect
+    let text = std::fs::read_to_string(out.join("model.toml")).unwrap();
+    assert!(text.contains("[effects.spring_asymmetry]"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    assert!(
+        json["criteria"]["after"]["rss"].as_f64().unwrap()
+            < json["criteria"]["before"]["rss"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn bad_input_is_one_message_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("a.csv");
+    std::fs::write(
+        &csv,
+        "time_s,sw_angle_deg,sw_torque_Nm\n0,0,0\n0.2,1,0\n0.1,2,0\n",
+    )
+    .unwrap();
+    let c = dir.path().join("c.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "rig = {:?}\n[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\n",
+            repo()
+                .join("sim/campaigns/short_rig.toml")
+                .to_string_lossy()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    for cmd in ["compare", "diagnose"] {
+        let o = steer(&[
+            cmd,
+            c.to_str().unwrap(),
+            "--model",
+            repo().join("sim/models/baseline.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert!(
+            err.contains("a.csv") && err.contains("line 4") && err.contains("unsorted"),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!out.exists());
+    }
+    let o = steer(&[
+        "fit",
+        c.to_str().unwrap(),
+        "--model",
+        "x.toml",
+        "--with",
+        "no_such_effect",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+}
