@@ -3,6 +3,7 @@
 #   1. rotary-valve flow areas from the reference spool and sleeve meshes (areas/rotary_valve.*)
 #   2. chamber volumes and commutation areas of both orbit motors (areas/orbit_60.*, orbit_185.*)
 #   3. the paper's Table 1 test-rig matrix on the baseline model (out/rig/)
+#   4. the paper's Fig. 12 manoeuvre (75° sine, 0.2 Hz, 30 km/h) on the tractor (out/sine/)
 # Usage: bash scripts/reference.sh [OUT_DIR]   (default: out/)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,4 +17,6 @@ for size in 60 185; do
   "$bin/flowareas" plot areas/orbit_${size}.csv --out areas/
 done
 "$bin/steer" rig sim/rig/table1.toml --out "$out/rig"
-echo "tables in areas/, rig results in $out/rig/"
+# the loop is also drawn normalised by the baseline's peak, as in the paper
+"$bin/steer" run sim/manoeuvres/sine_75deg_0p2hz.toml --out "$out/sine" --baseline-peak "1.225 N·m"
+echo "tables in areas/, rig results in $out/rig/, the road manoeuvre in $out/sine/"
