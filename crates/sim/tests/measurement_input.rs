@@ -161,7 +161,11 @@ fn summary_tables_and_campaign_files_are_checked() {
         "[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\noil_temperature = \"45\"\n",
     );
     assert!(e.contains("oil_temperature") && e.contains("unit"), "{e}");
-    std::fs::write(&p, "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n").unwrap();
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n",
+    )
+    .unwrap();
     let e = write("[[summary]]\ntable = \"t.csv\"\n");
     assert!(e.contains("torque_uncertainty"), "{e}");
     let e = write("[noise]\nsw_torque_Nm = \"0.01 bar\"\n");

@@ -400,6 +400,7 @@ pub fn diagnose(
     opts: DiagnoseOptions,
 ) -> Result<Diagnosis, SimError> {
     let t_all = Instant::now();
+    let campaign = &*crate::measurement::fit::tightened(campaign, opts.fit.solver_rtol);
     let evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
     if evaluator.is_empty() {
         return Err(SimError::Calibration(

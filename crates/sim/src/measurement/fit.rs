@@ -26,6 +26,11 @@ pub struct FitOptions {
     pub lsq: Options,
     /// Most samples per run and channel in the residual.
     pub max_points: usize,
+    /// Solver relative tolerance of the fits, used where it is tighter than the rig file's.
+    /// At the rig's 1e-3 the adaptive steps make the residual jagged in the parameters, so
+    /// the finite-difference Jacobians mislead the solver (measured on two hidden effects:
+    /// the fit stalls at 0.19 N·m torque RMS with 1e-3, reaches 0.049 N·m with 1e-4).
+    pub solver_rtol: f64,
 }
 
 impl Default for FitOptions {
@@ -33,6 +38,7 @@ impl Default for FitOptions {
         Self {
             lsq: Options::default(),
             max_points: 300,
+            solver_rtol: 1e-4,
         }
     }
 }
@@ -155,6 +161,17 @@ impl Residuals for Family<'_, '_> {
     }
 }
 
+/// `campaign` with its rig's solver tolerance tightened to `rtol` if that is tighter.
+pub fn tightened(campaign: &Campaign, rtol: f64) -> std::borrow::Cow<'_, Campaign> {
+    if campaign.rig.solver.rtol > rtol {
+        let mut c = campaign.clone();
+        c.rig.solver.rtol = rtol;
+        std::borrow::Cow::Owned(c)
+    } else {
+        std::borrow::Cow::Borrowed(campaign)
+    }
+}
+
 /// `model` with the named effects switched on (at zero magnitude if they were off).
 pub fn with_effects(model: &Model, with: &[String]) -> Result<Model, SimError> {
     let mut m = model.clone();
@@ -216,6 +233,7 @@ pub fn fit(
     with: &[String],
     opts: FitOptions,
 ) -> Result<FitResult, SimError> {
+    let campaign = &*tightened(campaign, opts.solver_rtol);
     let start = with_effects(model, with)?;
     let mut params = parameters::baseline(&start);
     params.extend(parameters::effects(&start));

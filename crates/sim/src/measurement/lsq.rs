@@ -252,3 +252,56 @@ pub fn project(r: &[f64], cols: &[Vec<f64>]) -> (Vec<f64>, f64) {
     }
     (coef, rss)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rosenbrock's curved valley as residuals, from the classic start: minimum 0 at (1, 1).
+    struct Rosenbrock;
+
+    impl Residuals for Rosenbrock {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points
+                .iter()
+                .map(|z| vec![10.0 * (z[1] - z[0] * z[0]), 1.0 - z[0]])
+                .collect())
+        }
+    }
+
+    /// r = z − 2 with z ≤ 1: the bounded minimum is on the bound.
+    struct Bounded;
+
+    impl Residuals for Bounded {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points.iter().map(|z| vec![z[0] - 2.0]).collect())
+        }
+        fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+            Some(vec![(-1.0, 1.0)])
+        }
+    }
+
+    #[test]
+    fn levenberg_marquardt_follows_rosenbrocks_valley() {
+        let opts = Options {
+            max_iterations: 200,
+            fd_step: 1e-7,
+            ridge: 0.0,
+            tolerance: 1e-12,
+        };
+        let sol = solve(&Rosenbrock, vec![-1.2, 1.0], opts).unwrap();
+        assert!(
+            (sol.z[0] - 1.0).abs() < 1e-4 && (sol.z[1] - 1.0).abs() < 1e-4,
+            "{:?} after {} iterations",
+            sol.z,
+            sol.iterations
+        );
+    }
+
+    #[test]
+    fn steps_are_projected_onto_the_bounds() {
+        let sol = solve(&Bounded, vec![0.0], Options::default()).unwrap();
+        assert_eq!(sol.z, vec![1.0]);
+        assert!((sol.residual[0] + 1.0).abs() < 1e-12);
+    }
+}
