@@ -158,7 +158,7 @@ fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 (release, loaded 2-core machine): 51 s (diagnose 37 s, fit 14 s); seed 20261213 draws compliance: ranked first, but pressure_friction is named second (high); fit cuts torque RMS 0.328 -> 0.0157 N·m (21×) yet 1.57× the 0.01 noise (limit 1.5×); the true model itself scores 0.0156 on this data (0.020-0.023 N·m in ramp/hold/reversal, 0.0127 steady), unchanged with solver rtol 1e-5 for generation (0.0159) or fit (0.0145) or no angle noise (0.0147): the floor is the command rebuilt from the sampled angle, not the solver"]
+#[ignore = "fails and slow, measured 2026-12-14 with the levenberg-marquardt crate (release, loaded 2-core machine): 40 s (diagnose 31 s, fit 9 s); seed 20261213 draws compliance: ranked first, but leakage is named second (high; compliance alone leaves chi2/n 2.15 > 2.0); fit cuts torque RMS 0.328 -> 0.0220 N·m (15×) yet 2.2× the 0.01 noise (limit 1.5×); the true model itself scores 0.0156 on this data (0.020-0.023 N·m in ramp/hold/reversal, 0.0127 steady), unchanged with solver rtol 1e-5 for generation (0.0159) or fit (0.0145) or no angle noise (0.0147): the floor points at the command rebuilt from the sampled angle"]
 fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     let rig = rig();
     let lib = library();
@@ -215,7 +215,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 (release, loaded 2-core machine): 52 s (diagnose 40 s, fit 12 s); spring_asymmetry and pressure_friction both named (high), spring_asymmetry fitted within 2 % of the truth, pressure_friction within 10 %, column viscous friction driven to its 0 bound, and torque RMS 0.396 -> 0.0483 N·m (8.2×) is 4.8× the 0.01 noise (limit 1.5×)"]
+#[ignore = "fails and slow, measured 2026-12-14 with the levenberg-marquardt crate (release, loaded 2-core machine): 44 s (diagnose 33 s, fit 12 s); spring_asymmetry and pressure_friction both named (high), spring_asymmetry offset fitted within 5 % of the truth, pressure_friction within 14 %, column viscous friction driven to its 0 bound, and torque RMS 0.396 -> 0.0497 N·m (8.0×) is 5.0× the 0.01 noise (limit 1.5×)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];

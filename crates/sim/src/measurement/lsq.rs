@@ -1,24 +1,26 @@
-//! Nonlinear least squares for the measurement fits: Levenberg–Marquardt on nalgebra, and the
-//! linear algebra around it (covariance, projections). The one module of `measurement` that
-//! names nalgebra.
+//! Nonlinear least squares for the measurement fits: Levenberg–Marquardt from the
+//! `levenberg-marquardt` crate (a port of MINPACK's lmder) on nalgebra, and the linear algebra
+//! around it (covariance, projections). The one module of `measurement` that names either.
 //!
 //! Unknowns are normalised, z = (value − start) / scale, so every direction has a step of
 //! order one. The Jacobian is a forward difference of step `fd_step` in z (a backward one at an
-//! upper bound), every perturbed point of an iteration evaluated in one parallel batch; the
-//! point the solver already holds is not evaluated again. A small ridge (extra residuals
-//! √ridge · z) keeps JᵀJ invertible when a parameter has no visible effect (a magnitude at zero
-//! on a bound, an effect the data do not excite).
+//! upper bound), every perturbed point evaluated in one parallel batch; the point the solver
+//! already holds is not evaluated again. A small ridge (extra residuals √ridge · z) keeps JᵀJ
+//! invertible when a parameter has no visible effect (a magnitude at zero on a bound, an
+//! effect the data do not excite). Bounds are kept by projecting every point the solver asks
+//! for onto them, so beyond a bound the cost is flat and the trust region turns back.
 //!
 //! Why Levenberg–Marquardt and not plain Gauss–Newton: the effects are strongly nonlinear in
 //! their magnitudes (backlash, stiction, compliance), so a full Gauss–Newton step often
 //! overshoots and the undamped solver stopped after a few iterations far from the minimum.
-//! Each iteration here tries two damping factors λ and 8λ in one parallel batch (the second
-//! costs no wall time on two cores), keeps the better one if it lowers the cost, and raises λ
-//! otherwise; steps are projected onto the parameter bounds. It stops when an accepted step
-//! lowers the cost by less than `tolerance` of its value, or after `max_iterations`
-//! Jacobians.
+//! The solver stops when the actual and predicted relative reductions of the cost are below
+//! `tolerance`, or after about `max_iterations` Jacobians' worth of residual evaluations.
 
-use nalgebra_lsq::{DMatrix, DVector};
+use std::cell::{Cell, RefCell};
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra_lsq::storage::Owned;
+use nalgebra_lsq::{DMatrix, DVector, Dyn};
 
 use crate::error::SimError;
 
@@ -42,7 +44,8 @@ pub struct Options {
     pub fd_step: f64,
     /// Ridge weight on z (normalised units).
     pub ridge: f64,
-    /// Stop when an accepted step lowers the cost ‖r‖² by less than this fraction of it.
+    /// Stop when a step lowers the cost ‖r‖² (actually and as predicted) by less than this
+    /// fraction of it.
     pub tolerance: f64,
 }
 
@@ -70,12 +73,112 @@ pub struct Solution {
     pub evaluations: usize,
 }
 
-fn sum_sq(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum()
+/// The problem as the crate sees it: the current point, its residual (with the ridge rows),
+/// and the first evaluation error, which ends the solve.
+struct Adapter<'a, R: Residuals> {
+    problem: &'a R,
+    bounds: Vec<(f64, f64)>,
+    opts: Options,
+    z: Vec<f64>,
+    residual: Option<Vec<f64>>,
+    previous: Option<(Vec<f64>, Option<Vec<f64>>)>,
+    error: RefCell<Option<SimError>>,
+    evaluations: Cell<usize>,
+    jacobians: Cell<u64>,
 }
 
-/// Most damping-factor increases in one iteration before the solver gives up.
-const MAX_REJECTIONS: usize = 5;
+impl<R: Residuals> Adapter<'_, R> {
+    fn project(&self, z: &mut [f64]) {
+        for (v, &(lo, hi)) in z.iter_mut().zip(&self.bounds) {
+            *v = v.clamp(lo, hi);
+        }
+    }
+
+    fn fail(&self, e: SimError) {
+        let mut slot = self.error.borrow_mut();
+        if slot.is_none() {
+            *slot = Some(e);
+        }
+    }
+
+    fn evaluate(&self, points: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+        self.evaluations.set(self.evaluations.get() + points.len());
+        match self.problem.evaluate(points) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                self.fail(e);
+                None
+            }
+        }
+    }
+}
+
+impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        let mut z: Vec<f64> = x.iter().copied().collect();
+        self.project(&mut z);
+        // the crate goes back to the previous point after a rejected step: reuse its residual
+        let current = (std::mem::take(&mut self.z), self.residual.take());
+        let residual = match self.previous.take() {
+            Some((zp, Some(rp))) if zp == z => Some(rp),
+            _ => self
+                .evaluate(std::slice::from_ref(&z))
+                .map(|mut r| r.remove(0)),
+        };
+        self.previous = Some(current);
+        self.z = z;
+        self.residual = residual;
+    }
+
+    fn params(&self) -> DVector<f64> {
+        DVector::from_column_slice(&self.z)
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let r = self.residual.as_ref()?;
+        let w = self.opts.ridge.sqrt();
+        let rows = r.iter().copied().chain(self.z.iter().map(|z| w * z));
+        Some(DVector::from_iterator(r.len() + self.z.len(), rows))
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        self.jacobians.set(self.jacobians.get() + 1);
+        let r = self.residual.as_ref()?;
+        let (n, m, h) = (self.z.len(), r.len(), self.opts.fd_step);
+        // forward differences, backward where a forward step would leave the bounds
+        let steps: Vec<f64> = (0..n)
+            .map(|j| {
+                if self.z[j] + h > self.bounds[j].1 {
+                    -h
+                } else {
+                    h
+                }
+            })
+            .collect();
+        let points: Vec<Vec<f64>> = (0..n)
+            .map(|j| {
+                let mut q = self.z.clone();
+                q[j] += steps[j];
+                q
+            })
+            .collect();
+        let rp = self.evaluate(&points)?;
+        let w = self.opts.ridge.sqrt();
+        Some(DMatrix::from_fn(m + n, n, |i, j| {
+            if i < m {
+                (rp[j][i] - r[i]) / steps[j]
+            } else if i - m == j {
+                w
+            } else {
+                0.0
+            }
+        }))
+    }
+}
 
 /// Minimise ‖r(z)‖² + ridge·‖z‖² from `z0` (projected onto the problem's bounds).
 pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<Solution, SimError> {
@@ -83,101 +186,37 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
     let bounds = problem
         .bounds()
         .unwrap_or_else(|| vec![(f64::NEG_INFINITY, f64::INFINITY); n]);
-    let project = |z: &mut [f64]| {
-        for (v, &(lo, hi)) in z.iter_mut().zip(&bounds) {
-            *v = v.clamp(lo, hi);
-        }
+    let mut adapter = Adapter {
+        problem,
+        bounds,
+        opts,
+        z: Vec::new(),
+        residual: None,
+        previous: None,
+        error: RefCell::new(None),
+        evaluations: Cell::new(0),
+        jacobians: Cell::new(0),
     };
-    let cost_of = |z: &[f64], r: &[f64]| sum_sq(r) + opts.ridge * sum_sq(z);
-    let mut z = z0;
-    project(&mut z);
-    let mut r = problem.evaluate(std::slice::from_ref(&z))?.remove(0);
-    let mut evaluations = 1;
-    let mut cost = cost_of(&z, &r);
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    if n == 0 {
-        return Ok(Solution {
-            z,
-            residual: r,
-            iterations,
-            evaluations,
-        });
+    adapter.set_params(&DVector::from_column_slice(&z0));
+    if n > 0 && adapter.error.borrow().is_none() {
+        // the crate counts residual evaluations: allow about `max_iterations` Jacobians
+        let solver = LevenbergMarquardt::new()
+            .with_ftol(opts.tolerance)
+            .with_xtol(1e-6)
+            .with_patience(opts.max_iterations.max(1) as usize);
+        adapter = solver.minimize(adapter).0;
     }
-    let h = opts.fd_step;
-    'outer: while iterations < opts.max_iterations {
-        iterations += 1;
-        // forward differences, backward where a forward step would leave the bounds
-        let steps: Vec<f64> = (0..n)
-            .map(|j| if z[j] + h > bounds[j].1 { -h } else { h })
-            .collect();
-        let points: Vec<Vec<f64>> = (0..n)
-            .map(|j| {
-                let mut q = z.clone();
-                q[j] += steps[j];
-                q
-            })
-            .collect();
-        let rp = problem.evaluate(&points)?;
-        evaluations += n;
-        let m = r.len();
-        let jac = DMatrix::from_fn(m, n, |i, j| (rp[j][i] - r[i]) / steps[j]);
-        let mut a = jac.transpose() * &jac;
-        for j in 0..n {
-            a[(j, j)] += opts.ridge;
-        }
-        let rv = DVector::from_column_slice(&r);
-        let zv = DVector::from_column_slice(&z);
-        let g = jac.transpose() * rv + zv * opts.ridge;
-        let diag_floor = (0..n).map(|j| a[(j, j)]).fold(0.0, f64::max) * 1e-9;
-        let trial = |lam: f64| -> Vec<f64> {
-            let mut b = a.clone();
-            for j in 0..n {
-                b[(j, j)] += lam * a[(j, j)].max(diag_floor);
-            }
-            let step = b
-                .cholesky()
-                .map(|c| c.solve(&(-&g)))
-                .unwrap_or_else(|| DVector::zeros(n));
-            let mut q: Vec<f64> = z.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            project(&mut q);
-            q
-        };
-        for _ in 0..MAX_REJECTIONS {
-            let candidates = vec![trial(lambda), trial(8.0 * lambda)];
-            let rs = problem.evaluate(&candidates)?;
-            evaluations += candidates.len();
-            let costs: Vec<f64> = candidates
-                .iter()
-                .zip(&rs)
-                .map(|(q, r)| cost_of(q, r))
-                .collect();
-            let best = if costs[0] <= costs[1] { 0 } else { 1 };
-            if costs[best].is_finite() && costs[best] < cost {
-                let decrease = (cost - costs[best]) / cost.max(f64::MIN_POSITIVE);
-                z = candidates[best].clone();
-                r = rs[best].clone();
-                cost = costs[best];
-                lambda = if best == 0 {
-                    (lambda / 3.0).max(1e-9)
-                } else {
-                    8.0 * lambda
-                };
-                if decrease < opts.tolerance {
-                    break 'outer;
-                }
-                continue 'outer;
-            }
-            lambda *= 64.0;
-        }
-        // no damping found a lower cost: at a minimum as far as the differences resolve
-        break;
+    if let Some(e) = adapter.error.take() {
+        return Err(e);
     }
+    let residual = adapter.residual.take().ok_or_else(|| {
+        SimError::Calibration("least squares: no residual at the final point".to_string())
+    })?;
     Ok(Solution {
-        z,
-        residual: r,
-        iterations,
-        evaluations,
+        z: adapter.z,
+        residual,
+        iterations: adapter.jacobians.get(),
+        evaluations: adapter.evaluations.get(),
     })
 }
 
