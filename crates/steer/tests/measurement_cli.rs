@@ -1,19 +1,11 @@
 //! `steer compare | diagnose | fit` end to end on the shipped Table 2 campaign (short-stroke
 //! rig copy, to stay quick), and bad input: one message, non-zero exit, no partial output.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn steer(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_steer"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::{repo, steer};
 
 /// The Table 2 campaign on the short-stroke rig, in a temp dir.
 fn table2_campaign(dir: &Path) -> PathBuf {

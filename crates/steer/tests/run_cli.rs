@@ -1,19 +1,11 @@
 //! `steer run`: a manoeuvre end to end through the binary, and bad input (one clear message,
 //! non-zero exit, nothing written).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::path::Path;
 
-fn steer(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_steer"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::{repo, steer};
 
 fn tables() -> bool {
     ["rotary_valve.csv", "orbit_60.csv", "orbit_185.csv"]
