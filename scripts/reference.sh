@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out}
 cargo build --release -p flowareas -p steer
-bin=target/release
+bin=${CARGO_TARGET_DIR:-target}/release   # where cargo build put them
 "$bin/flowareas" mesh meshes/spool.stl meshes/sleeve.stl --out areas/
 "$bin/flowareas" plot areas/rotary_valve.csv --out areas/
 for size in 60 185; do

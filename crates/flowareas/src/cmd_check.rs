@@ -91,9 +91,25 @@ pub fn check(args: &CheckArgs) -> Result<CheckReport, String> {
             unit = Some(m.unit.name.to_string());
         }
     }
+    // The files are read at the same time (one thread each): reading is a third of the
+    // check of a 5 M-triangle pair, and the vertex merge of one file is serial.
+    let meshes: Vec<Result<_, String>> = std::thread::scope(|scope| {
+        let readers: Vec<_> = args
+            .meshes
+            .iter()
+            .map(|path| scope.spawn(move || read_mesh(path).map_err(|e| e.to_string())))
+            .collect();
+        readers
+            .into_iter()
+            .map(|r| {
+                r.join()
+                    .unwrap_or_else(|_| Err("a mesh reader thread failed".to_string()))
+            })
+            .collect()
+    });
     let mut inputs = Vec::new();
-    for (i, path) in args.meshes.iter().enumerate() {
-        let mesh = read_mesh(path).map_err(|e| e.to_string())?;
+    for ((i, path), mesh) in args.meshes.iter().enumerate().zip(meshes) {
+        let mesh = mesh?;
         let role = match args.role.get(i) {
             Some(RoleArg::Spool) => Role::Spool,
             Some(RoleArg::Sleeve) => Role::Sleeve,

@@ -10,7 +10,9 @@
 //! (or `target/scan-bench/`) and reused; the paths are printed so that the binaries can be
 //! timed on them too (`/usr/bin/time -v flowareas check ...`, `flowareas mesh ...`).
 //!
-//! Run: `cargo bench -p hydrosteer-geometry --bench scan_pipeline`.
+//! Run: `cargo bench -p hydrosteer-geometry --bench scan_pipeline`; with
+//! `SCAN_BENCH_TRIANGLES=600000,1200000,2500000,5000000` it runs each size and prints how the
+//! cost grows with the triangle count.
 
 use hydrosteer_geometry::mesh::{read_mesh, write_stl};
 use hydrosteer_geometry::scan::check::{Role, check_meshes};
@@ -72,10 +74,10 @@ fn generate(dir: &Path, target: usize) {
         },
     ];
     let motion = RigidMotion::random(31, 40.0);
-    // Midpoint refinement to at least `target` triangles: the largest edge (in steps of 7 %)
-    // that gets there.
+    // Midpoint refinement to at least `target` triangles: the largest edge (from 8 mm down,
+    // in steps of 7 %) that gets there.
     let edge_for = |m: &hydrosteer_geometry::Mesh| {
-        let mut e: f64 = 1.0;
+        let mut e: f64 = 8.0;
         while hydrosteer_geometry::scan::scanlike::refine(m, e)
             .triangles
             .len()
@@ -115,11 +117,31 @@ fn generate(dir: &Path, target: usize) {
     );
 }
 
-fn main() {
-    let target: usize = std::env::var("SCAN_BENCH_TRIANGLES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(5_000_000);
+/// Wall and CPU seconds and the peak resident memory so far, of one step.
+struct Timing {
+    wall: f64,
+    cpu: f64,
+    hwm_mb: f64,
+}
+
+fn time(label: &str, f: &mut dyn FnMut()) -> Timing {
+    let (t, c) = (Instant::now(), cpu_seconds());
+    f();
+    let r = Timing {
+        wall: t.elapsed().as_secs_f64(),
+        cpu: cpu_seconds() - c,
+        hwm_mb: vm_hwm_mb(),
+    };
+    println!(
+        "{label:<52} wall {:>7.2} s  cpu {:>7.2} s  VmHWM {:>6.0} MB",
+        r.wall, r.cpu, r.hwm_mb
+    );
+    r
+}
+
+/// One size: generate (or reuse) the pair, then time reading, the table and the check.
+/// Returns the triangles of both parts and the three timings.
+fn run_size(target: usize) -> ((usize, usize), [Timing; 3]) {
     let dir = cache_dir(target);
     let (ps, pb, pm) = (
         dir.join("spool.stl"),
@@ -135,23 +157,13 @@ fn main() {
         pb.display(),
         pm.display()
     );
-    let time = |label: &str, f: &mut dyn FnMut()| {
-        let (t, c) = (Instant::now(), cpu_seconds());
-        f();
-        println!(
-            "{label:<52} wall {:>7.2} s  cpu {:>7.2} s  VmHWM {:>6.0} MB",
-            t.elapsed().as_secs_f64(),
-            cpu_seconds() - c,
-            vm_hwm_mb()
-        );
-    };
     let mut sizes = (0, 0);
-    time("read both binary STL files", &mut || {
+    let read = time("read both binary STL files", &mut || {
         let (s, b) = (read_mesh(&ps).expect("read"), read_mesh(&pb).expect("read"));
         sizes = (s.triangle_count(), b.triangle_count());
     });
     println!("  spool {} / sleeve {} triangles", sizes.0, sizes.1);
-    time("flow_table: 601 angles, every connection", &mut || {
+    let table = time("flow_table: 601 angles, every connection", &mut || {
         let t = valve::flow_table(&ps, &pb, &pm, &SweepOptions::default()).expect("table");
         println!(
             "  {} connections, frame {}, outline fit {:?}",
@@ -160,7 +172,7 @@ fn main() {
             t.frame.outline_fit
         );
     });
-    time("check_meshes (read both + whole check)", &mut || {
+    let check = time("check_meshes (read both + whole check)", &mut || {
         let (s, b) = (read_mesh(&ps).expect("read"), read_mesh(&pb).expect("read"));
         let r = check_meshes(
             &[(ps.clone(), s, Role::Spool), (pb.clone(), b, Role::Sleeve)],
@@ -169,4 +181,35 @@ fn main() {
         );
         println!("  usable: {}", r.usable);
     });
+    (sizes, [read, table, check])
+}
+
+fn main() {
+    // One size, or a comma-separated list for the scaling table
+    // (`SCAN_BENCH_TRIANGLES=600000,1200000,2500000,5000000`).
+    let targets: Vec<usize> = std::env::var("SCAN_BENCH_TRIANGLES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
+        .filter(|v: &Vec<usize>| !v.is_empty())
+        .unwrap_or_else(|| vec![5_000_000]);
+    let runs: Vec<_> = targets.iter().map(|&t| run_size(t)).collect();
+    if runs.len() > 1 {
+        println!(
+            "\n| triangles (spool + sleeve) | read: wall / CPU s | flow_table: wall / CPU s | check: wall / CPU s |"
+        );
+        println!("|---|---|---|---|");
+        for ((s, b), [r, t, c]) in &runs {
+            println!(
+                "| {:.2} M + {:.2} M | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} |",
+                *s as f64 / 1e6,
+                *b as f64 / 1e6,
+                r.wall,
+                r.cpu,
+                t.wall,
+                t.cpu,
+                c.wall,
+                c.cpu
+            );
+        }
+    }
 }

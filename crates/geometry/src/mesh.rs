@@ -13,7 +13,6 @@
 use crate::error::{GeometryError, Result};
 use crate::fast_hash::{CornerKey, CornerMap};
 use crate::output::write_atomic;
-use rayon::prelude::*;
 use std::path::Path;
 
 /// An indexed triangle mesh, coordinates in the unit of the file it came from.
@@ -184,7 +183,8 @@ fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
         return Err(GeometryError::EmptyMesh { path: path.into() });
     }
     // Corners are decoded where the merge needs them rather than into a soup first (190 MB
-    // on 5 M triangles); the first non-finite one is found in parallel beforehand.
+    // on 5 M triangles), and checked for finiteness there (the same CPU time as a separate
+    // parallel pass, and one decoding less).
     let records = &bytes[84..expected as usize];
     let corner = |i: usize| -> [f32; 3] {
         let o = 50 * (i / 3) + 12 + 12 * (i % 3);
@@ -193,20 +193,7 @@ fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             f32::from_le_bytes([records[p], records[p + 1], records[p + 2], records[p + 3]])
         })
     };
-    let corners = 3 * announced as usize;
-    if let Some(i) = (0..corners)
-        .into_par_iter()
-        .position_first(|i| corner(i).iter().any(|c| !c.is_finite()))
-    {
-        let bad = corner(i);
-        let bad = bad.iter().find(|c| !c.is_finite()).expect("non-finite");
-        return Err(GeometryError::NonFinite {
-            path: path.into(),
-            triangle: i / 3,
-            value: bad.to_string(),
-        });
-    }
-    Ok(index_corners(corners, corner))
+    index_corners(3 * announced as usize, corner).map_err(|i| non_finite(path, i, corner(i)))
 }
 
 fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
@@ -317,22 +304,38 @@ fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     if soup.is_empty() {
         return Err(GeometryError::EmptyMesh { path: path.into() });
     }
-    Ok(index_soup(&soup))
+    index_soup(path, &soup)
 }
 
 /// Merge bit-identical corners (−0.0 = 0.0) of a triangle soup (three entries a triangle)
 /// into shared vertices, numbered in order of first appearance. One pass with a fast
-/// integer hash map: a hash-sharded parallel version (64 shards, a map each) took twice the
-/// CPU time on 5 M triangles and was no faster in wall time on the shared 2-core machine,
-/// so the serial pass stays.
-fn index_soup(soup: &[[f32; 3]]) -> Mesh {
-    index_corners(soup.len(), |i| soup[i])
+/// integer hash map: 0.9 CPU-s on a 5 M-triangle file, mostly the map's cache and TLB
+/// misses (its 2.7 M vertices take 68 MB). Three alternatives were measured on that file
+/// and dropped: a hash-sharded parallel merge (64 shards, a map each) took twice the CPU
+/// time; a partitioned one (the corners scattered by hash into 1024 cache-sized partitions,
+/// merged in parallel, numbered by a bitmap of first appearances) took the same CPU time
+/// and 256 MB more memory a file; an open-addressing table probed 32 corners at a time (so
+/// that the misses overlap) was 8 % faster only when twice as large (128 MB), and no faster
+/// at the same size. Both files of a valve are read in parallel, so on two cores the serial
+/// pass loses no wall time.
+fn index_soup(path: &Path, soup: &[[f32; 3]]) -> Result<Mesh> {
+    index_corners(soup.len(), |i| soup[i]).map_err(|i| non_finite(path, i, soup[i]))
 }
 
-/// [`index_soup`] of the `n` corners `corner(0..n)`.
-fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> Mesh {
-    // Vertex merging of a million triangles spends most of its time in the map: a fast
-    // hasher, and a map no larger than needed. A closed mesh has about half as many vertices as triangles, one per six corners: room
+/// The error for corner `i` (of value `v`), the first that is not finite.
+fn non_finite(path: &Path, i: usize, v: [f32; 3]) -> GeometryError {
+    let value = v.iter().find(|c| !c.is_finite()).unwrap_or(&v[0]);
+    GeometryError::NonFinite {
+        path: path.into(),
+        triangle: i / 3,
+        value: value.to_string(),
+    }
+}
+
+/// [`index_soup`] of the `n` corners `corner(0..n)`, or the index of the first corner
+/// that is not finite.
+fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> std::result::Result<Mesh, usize> {
+    // A closed mesh has about half as many vertices as triangles, one per six corners: room
     // for a little more. A soup with fewer shared corners grows the map as it goes; sizing
     // for the worst case (every corner new) cost 270 MB and more cache misses on 5 M
     // triangles.
@@ -342,6 +345,9 @@ fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> Mesh {
     let mut tri = [0u32; 3];
     for i in 0..n {
         let v = corner(i);
+        if !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
+            return Err(i);
+        }
         // -0.0 and 0.0 are the same point.
         let key = CornerKey([
             (v[0] + 0.0).to_bits(),
@@ -357,10 +363,10 @@ fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> Mesh {
             triangles.push(tri);
         }
     }
-    Mesh {
+    Ok(Mesh {
         vertices,
         triangles,
-    }
+    })
 }
 
 /// Read an OBJ file (all objects and groups merged into one mesh, polygons triangulated).
@@ -443,7 +449,7 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     }
     // tobj parses coordinates as f32, the precision of STL, so the same part gives the same
     // table from either format.
-    Ok(index_soup(&soup))
+    index_soup(path, &soup)
 }
 
 /// Write a binary STL file atomically.
@@ -556,6 +562,59 @@ mod tests {
             vertices,
             triangles,
         }
+    }
+
+    /// The plain merge: a standard map, vertices numbered by first appearance.
+    fn merged_naively(soup: &[[f32; 3]]) -> Mesh {
+        let mut map = std::collections::HashMap::new();
+        let mut m = Mesh::default();
+        for t in soup.chunks(3) {
+            let mut tri = [0u32; 3];
+            for (k, v) in t.iter().enumerate() {
+                let key = v.map(|c| (c + 0.0).to_bits());
+                tri[k] = *map.entry(key).or_insert_with(|| {
+                    m.vertices.push(v.map(|c| c as f64));
+                    (m.vertices.len() - 1) as u32
+                });
+            }
+            m.triangles.push(tri);
+        }
+        m
+    }
+
+    #[test]
+    fn vertex_merge_numbers_by_first_appearance_and_keeps_the_first_zero_sign() {
+        // Corners drawn from a pool (most repeat), with −0.0 and 0.0 both present, and more
+        // distinct corners than the map is sized for (it grows).
+        let mut s = 12345u64;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 33) as usize
+        };
+        let pool: Vec<[f32; 3]> = (0..40_000)
+            .map(|i| match i % 9 {
+                0 => [-0.0, (i % 13) as f32, 0.5],
+                1 => [0.0, (i % 13) as f32, 0.5],
+                _ => [
+                    (next() % 500) as f32 * 0.25,
+                    (next() % 500) as f32 * 0.25,
+                    (next() % 500) as f32 * 0.25,
+                ],
+            })
+            .collect();
+        let soup: Vec<[f32; 3]> = (0..3 * 33_337).map(|_| pool[next() % pool.len()]).collect();
+        let got = index_soup(Path::new("soup"), &soup).unwrap();
+        let want = merged_naively(&soup);
+        // More distinct corners than the 20 000 the map was sized for (n / 5).
+        assert!(got.vertices.len() > 25_000, "{}", got.vertices.len());
+        assert_eq!(got.triangles, want.triangles);
+        // Bit patterns: a first corner's −0.0 stays −0.0.
+        let bits = |m: &Mesh| -> Vec<[u64; 3]> {
+            m.vertices.iter().map(|p| p.map(f64::to_bits)).collect()
+        };
+        assert_eq!(bits(&got), bits(&want));
     }
 
     #[test]

@@ -68,6 +68,35 @@ pub struct TractorSetup {
     pub manoeuvre: Manoeuvre,
 }
 
+/// How the steering column (wheel + spool) is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColumnDrive {
+    /// The PID actuator ([`crate::components::steering_wheel_actuator`]) chases the command;
+    /// the column angle, speed and PID integral are integrated and the driver torque is the
+    /// PID's output.
+    #[default]
+    Pid,
+    /// The column angle and rate are the command ([`System::command`]) exactly, as when a
+    /// measured steering-wheel angle drives the model. The column states are not integrated
+    /// (their solver coordinates stay 0, so the state layout and names are those of `Pid`) and
+    /// the driver torque is what the actuator must apply, the column's torque balance
+    ///
+    /// ```text
+    /// T_driver = J_c·α_cmd + T_spring + T_pin + T_spool–sleeve + T_column friction
+    ///            + effects' spool–sleeve and column torques
+    /// ```
+    ///
+    /// α_cmd is the backward difference of the commanded rate over [`PRESCRIBED_ACCEL_STEP`]:
+    /// exact (to rounding) inside a constant-acceleration piece; at a knot, where the
+    /// acceleration jumps, it is the acceleration of the piece that ends there (the solver
+    /// stops at every knot, and a step that ends at a knot belongs to that piece).
+    Prescribed,
+}
+
+/// Time step (s) of the backward difference giving the commanded acceleration under
+/// [`ColumnDrive::Prescribed`]: rounding error ≈ 2e-16·|ω|·t_end/h ≈ 1e-8 rad/s² at 20 s.
+pub const PRESCRIBED_ACCEL_STEP: f64 = 1e-6;
+
 /// What the steering unit works against.
 #[derive(Debug, Clone)]
 pub enum Load {
@@ -94,7 +123,7 @@ pub mod tq {
     /// ∫ T_driver · ω_column: the driver's work (J).
     pub const DRIVER_ENERGY: usize = 2;
     /// ∫ Σ Δp·Q over every orifice outside the orbit sets: valve passages, shift valve,
-    /// check valves, priority CF/EF edges and pilot (J).
+    /// check valves, priority CF/EF edges and pilot, cylinder-line reliefs (J).
     pub const ORIFICE_LOSS: usize = 3;
     /// ∫ (p_in Q_in − p_out Q_out − T_gear ω_gear) of the orbit sets: commutation losses and
     /// chamber compression (J).
@@ -132,6 +161,8 @@ pub struct System {
     /// Wheel command of the rig. On the tractor the manoeuvre in [`Load::Tractor`] commands
     /// the wheel and this is [`Profile::still`] over the manoeuvre's duration.
     pub profile: Profile,
+    /// How the column is driven (default [`ColumnDrive::Pid`]).
+    pub drive: ColumnDrive,
     /// +1 or −1: table gear angle = sign × cardan gear angle, chosen so that the orbit driven
     /// by the valve side that opens P-LG turns the sleeve after the spool (negative feedback).
     pub gear_sign: f64,
@@ -156,7 +187,8 @@ pub struct System {
 /// Instantaneous named values for output and checks (SI).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Diagnostics {
-    /// Driver torque from the PID (N·m).
+    /// Driver torque (N·m): the PID's output, or under [`ColumnDrive::Prescribed`] the torque
+    /// the actuator must apply to move the column as commanded.
     pub driver_torque: f64,
     /// Spool − sleeve (rad).
     pub valve_angle: f64,
@@ -165,7 +197,7 @@ pub struct Diagnostics {
     pub q_supply: f64,
     /// Flow leaving P through valve passages (m³/s).
     pub q_valve_from_p: f64,
-    /// Relief flows L→T and R→T (m³/s).
+    /// Relief flows L→T and R→T (m³/s): the rig's reliefs, or the tractor's line reliefs.
     pub q_relief: (f64, f64),
     /// Orbit gear angle in the table's convention (rad).
     pub orbit_angle: f64,
@@ -213,6 +245,7 @@ impl System {
             valve,
             load,
             profile,
+            drive: ColumnDrive::Pid,
             gear_sign,
             chamber_start,
             q_tank: n,
@@ -265,6 +298,32 @@ impl System {
         match &self.load {
             Load::Rig(_) => self.profile.command(t),
             Load::Tractor(tr) => tr.manoeuvre.command(t),
+        }
+    }
+
+    /// Commanded steering-wheel acceleration (rad/s²) at time t, the backward difference of
+    /// the commanded rate over [`PRESCRIBED_ACCEL_STEP`] (see [`ColumnDrive::Prescribed`]).
+    pub fn command_acceleration(&self, t: f64) -> f64 {
+        let h = PRESCRIBED_ACCEL_STEP;
+        (self.command(t).1 - self.command(t - h).1) / h
+    }
+
+    /// Driver torque at state x, time t (N·m): the PID's output, or under
+    /// [`ColumnDrive::Prescribed`] the column's torque balance (one right-hand side).
+    pub fn driver_torque(&self, x: &[f64], t: f64) -> f64 {
+        match self.drive {
+            ColumnDrive::Pid => self.model.driver.torque(
+                self.command(t),
+                x[idx::COLUMN_ANGLE],
+                x[idx::COLUMN_SPEED],
+                x[idx::PID_INTEGRAL],
+            ),
+            ColumnDrive::Prescribed => {
+                let mut mech = [0.0; idx::PRESSURES];
+                mech.copy_from_slice(&x[..idx::PRESSURES]);
+                let mut dx = vec![0.0; self.n];
+                self.rhs_with(&mech, x, t, &mut dx)
+            }
         }
     }
 
@@ -333,6 +392,13 @@ impl System {
         x[..idx::PRESSURES].fill(0.0);
         let p_t = self.model.tank.pressure;
         x[idx::PRESSURES] = self.model.supply.bypass.cracking + p_t;
+        if self.drive == ColumnDrive::Prescribed {
+            let (a, w) = self.command(0.0);
+            x[idx::COLUMN_ANGLE] = a;
+            x[idx::COLUMN_SPEED] = w;
+            x[idx::SLEEVE_ANGLE] = a;
+            x[idx::SLEEVE_SPEED] = w;
+        }
         for q in [
             self.q_tank,
             self.q_chamber_compression,
@@ -420,18 +486,22 @@ impl System {
 
     /// [`System::rhs`] with the mechanical states (the first [`idx::PRESSURES`]) taken from
     /// `mech` and the rest from `x` (so the solver coordinates need no copy of the state).
-    fn rhs_with<T: Real>(&self, mech: &[T; idx::PRESSURES], x: &[T], t: f64, dx: &mut [T]) {
+    /// Returns the driver torque.
+    fn rhs_with<T: Real>(&self, mech: &[T; idx::PRESSURES], x: &[T], t: f64, dx: &mut [T]) -> T {
         let m = &self.model;
         let cmd = self.command(t);
-        let th_c = mech[idx::COLUMN_ANGLE];
-        let w_c = mech[idx::COLUMN_SPEED];
+        let prescribed = self.drive == ColumnDrive::Prescribed;
+        let (th_c, w_c) = if prescribed {
+            (c::<T>(cmd.0), c::<T>(cmd.1))
+        } else {
+            (mech[idx::COLUMN_ANGLE], mech[idx::COLUMN_SPEED])
+        };
         let th_s = mech[idx::SLEEVE_ANGLE];
         let w_s = mech[idx::SLEEVE_SPEED];
         let delta = th_c - th_s;
         let rate = w_c - w_s;
 
         // mechanics
-        let t_drv = m.driver.torque(cmd, th_c, w_c, mech[idx::PID_INTEGRAL]);
         let t_spring = m.spring.torque(delta);
         let t_pin = m.pin.torque(delta, rate);
         let t_ss = m.spool_sleeve_friction.torque(rate);
@@ -508,6 +578,15 @@ impl System {
                 q[TANK] += f;
             }
         }
+        if let Some(relief) = tractor.and_then(|tr| tr.load.line_relief.as_ref()) {
+            // the tractor's cylinder-line shock valves, L → T and R → T
+            for node in [n_l, n_r] {
+                let f = relief.flow(p[node] - p[TANK]);
+                q[node] -= f;
+                q[TANK] += f;
+                orifice_loss += f * (p[node] - p[TANK]);
+            }
+        }
         let mut t_gear = c::<T>(0.0);
         let mut compression = c::<T>(0.0);
         let mut orbit_out = c::<T>(0.0);
@@ -542,10 +621,26 @@ impl System {
         let t_orbit_sleeve = t_gear * self.gear_sign / ratio;
 
         dx[idx::COLUMN_ANGLE] = w_c;
-        dx[idx::COLUMN_SPEED] = m.column.acceleration(
-            t_drv - t_spring - t_pin - t_ss - t_col - fx.spool_sleeve_torque - fx.column_torque,
-        );
-        dx[idx::PID_INTEGRAL] = -th_c + cmd.0;
+        let t_drv = if prescribed {
+            // the torque that moves the column as commanded (ColumnDrive::Prescribed)
+            let accel = self.command_acceleration(t);
+            dx[idx::COLUMN_SPEED] = c(accel);
+            dx[idx::PID_INTEGRAL] = c(0.0);
+            t_spring
+                + t_pin
+                + t_ss
+                + t_col
+                + fx.spool_sleeve_torque
+                + fx.column_torque
+                + m.column.inertia * accel
+        } else {
+            let t_drv = m.driver.torque(cmd, th_c, w_c, mech[idx::PID_INTEGRAL]);
+            dx[idx::COLUMN_SPEED] = m.column.acceleration(
+                t_drv - t_spring - t_pin - t_ss - t_col - fx.spool_sleeve_torque - fx.column_torque,
+            );
+            dx[idx::PID_INTEGRAL] = -th_c + cmd.0;
+            t_drv
+        };
         dx[idx::SLEEVE_ANGLE] = w_s;
         dx[idx::SLEEVE_SPEED] = m.sleeve.acceleration(
             t_spring + t_pin + t_ss + fx.spool_sleeve_torque - t_slv - fx.sleeve_torque
@@ -560,7 +655,7 @@ impl System {
             dx[self.q_chamber_compression] = compression;
             dx[self.q_orbit_out] = orbit_out;
             dx[self.q_chamber_volume] = volume_rate;
-            return;
+            return t_drv;
         };
 
         // the tractor: supply into P and LS, cylinder chambers on L and R, excess to tank
@@ -627,6 +722,7 @@ impl System {
         dx[e + tq::LR_STORAGE] = q[n_l] + q[n_r];
         dx[e + tq::CYLINDER_VOLUME] = fl.dvdt_l + fl.dvdt_r;
         dx[e + tq::CYLINDER_THROUGHPUT] = (fl.dvdt_l.abs() + fl.dvdt_r.abs()) * 0.5;
+        t_drv
     }
 
     /// f(x, t) in f64.
@@ -686,7 +782,11 @@ impl System {
         if self.tractor_setup().is_some() {
             // wheel angle 1e-2 rad (0.6°, 1/100 of the travel), its rate 0.1 rad/s, side slip
             // 1e-3 rad, yaw rate 1e-2 rad/s, pump and priority fractions 1e-2, pump line 10 bar
-            // like the nodes; volumes 100 cm³, energies 100 J (they feed nothing)
+            // like the nodes; volumes 100 cm³, energies 100 J (they feed nothing). Scaling the
+            // pump fraction by its full stroke (1) instead saves a third of the sine's steps
+            // with peaks and loop area unchanged within 0.1 %, but it moves the loop's point
+            // symmetry over ±60° from 0.42 % (converged: rtol 1e-5 agrees within 1e-4) to
+            // 1.25 % of the peak, so it is not taken (docs/vehicle.md "Speed").
             let l = self.load_start;
             s[l + lidx::WHEEL_ANGLE] = 1e-2;
             s[l + lidx::WHEEL_RATE] = 0.1;
@@ -761,6 +861,15 @@ impl System {
     /// the whole angle allowed errors of rtol·2π in them (at rtol 1e-3, 0.6 % of the torque).
     pub fn to_solver(&self, t: f64, x: &[f64], y: &mut [f64]) {
         y.copy_from_slice(x);
+        if self.drive == ColumnDrive::Prescribed {
+            // the column is the command: its coordinates are 0 and stay 0
+            let cmd = self.command(t);
+            y[idx::COLUMN_ANGLE] = 0.0;
+            y[idx::COLUMN_SPEED] = 0.0;
+            y[idx::SLEEVE_ANGLE] = cmd.0 - x[idx::SLEEVE_ANGLE];
+            y[idx::SLEEVE_SPEED] = cmd.1 - x[idx::SLEEVE_SPEED];
+            return;
+        }
         y[idx::COLUMN_ANGLE] = x[idx::COLUMN_ANGLE] - self.command(t).0;
         y[idx::SLEEVE_ANGLE] = x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE];
         y[idx::SLEEVE_SPEED] = x[idx::COLUMN_SPEED] - x[idx::SLEEVE_SPEED];
@@ -769,7 +878,13 @@ impl System {
     /// The physical state x from solver coordinates y (inverse of [`System::to_solver`]).
     pub fn to_physical<T: Real>(&self, t: f64, y: &[T], x: &mut [T]) {
         x.copy_from_slice(y);
-        x[idx::COLUMN_ANGLE] = y[idx::COLUMN_ANGLE] + self.command(t).0;
+        if self.drive == ColumnDrive::Prescribed {
+            let cmd = self.command(t);
+            x[idx::COLUMN_ANGLE] = c(cmd.0);
+            x[idx::COLUMN_SPEED] = c(cmd.1);
+        } else {
+            x[idx::COLUMN_ANGLE] = y[idx::COLUMN_ANGLE] + self.command(t).0;
+        }
         x[idx::SLEEVE_ANGLE] = x[idx::COLUMN_ANGLE] - y[idx::SLEEVE_ANGLE];
         x[idx::SLEEVE_SPEED] = x[idx::COLUMN_SPEED] - y[idx::SLEEVE_SPEED];
     }
@@ -783,12 +898,14 @@ impl System {
         dy[idx::COLUMN_ANGLE] = w_c - self.command(t).1;
         dy[idx::SLEEVE_ANGLE] = w_c - dy[idx::SLEEVE_ANGLE];
         dy[idx::SLEEVE_SPEED] = a_c - dy[idx::SLEEVE_SPEED];
+        if self.drive == ColumnDrive::Prescribed {
+            dy[idx::COLUMN_SPEED] = c(0.0);
+        }
     }
 
     /// Named instantaneous values at state x, time t.
     pub fn diagnostics(&self, x: &[f64], t: f64) -> Diagnostics {
         let m = &self.model;
-        let cmd = self.command(t);
         let delta = x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE];
         let mut p = [0.0; TANK + 1];
         p[..TANK].copy_from_slice(&x[idx::PRESSURES..idx::PRESSURES + TANK]);
@@ -808,12 +925,7 @@ impl System {
             }
         }
         Diagnostics {
-            driver_torque: m.driver.torque(
-                cmd,
-                x[idx::COLUMN_ANGLE],
-                x[idx::COLUMN_SPEED],
-                x[idx::PID_INTEGRAL],
-            ),
+            driver_torque: self.driver_torque(x, t),
             valve_angle: delta,
             q_supply: into_p,
             q_valve_from_p,
@@ -822,7 +934,10 @@ impl System {
                     rig.relief_l.flow(p[4] - p[TANK]),
                     rig.relief_r.flow(p[5] - p[TANK]),
                 ),
-                Load::Tractor(_) => (0.0, 0.0),
+                Load::Tractor(tr) => match &tr.load.line_relief {
+                    Some(r) => (r.flow(p[4] - p[TANK]), r.flow(p[5] - p[TANK])),
+                    None => (0.0, 0.0),
+                },
             },
             orbit_angle: m.cardan.gear_angle(x[idx::SLEEVE_ANGLE]) * self.gear_sign,
             shift: m.shift_valve.connected(p[0]),

@@ -158,7 +158,7 @@ fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 with the levenberg-marquardt crate (release, loaded 2-core machine): 40 s (diagnose 31 s, fit 9 s); seed 20261213 draws compliance: ranked first, but leakage is named second (high; compliance alone leaves chi2/n 2.15 > 2.0); fit cuts torque RMS 0.328 -> 0.0220 N·m (15×) yet 2.2× the 0.01 noise (limit 1.5×); the true model itself scores 0.0156 on this data (0.020-0.023 N·m in ramp/hold/reversal, 0.0127 steady), unchanged with solver rtol 1e-5 for generation (0.0159) or fit (0.0145) or no angle noise (0.0147): the floor points at the command rebuilt from the sampled angle"]
+#[ignore = "fails and slow, measured 2026-12-14 03:34 UTC with the prescribed column drive (on the LS-LG candidate valve, not shipped: baseline.toml sha256 c059d00f, rotary_valve.csv 91312557; release, 2-core machine at load 8): 97 s (diagnose 59 s, fit 36 s); seed 20261213 draws compliance: named alone (medium: chi2/n 7.6 left), no second cause; fit cuts torque RMS 0.3150 -> 0.0193 N·m (16.3×) but that is 1.93× the 0.01 noise (limit 1.5×): the true model itself scores 0.0185 (1.85×) on this data, see the_true_model_on_its_own_data_is_at_noise_level"]
 fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     let rig = rig();
     let lib = library();
@@ -215,12 +215,48 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 with the levenberg-marquardt crate (release, loaded 2-core machine): 44 s (diagnose 33 s, fit 12 s); spring_asymmetry and pressure_friction both named (high), spring_asymmetry offset fitted within 5 % of the truth, pressure_friction within 14 %, column viscous friction driven to its 0 bound, and torque RMS 0.396 -> 0.0497 N·m (8.0×) is 5.0× the 0.01 noise (limit 1.5×)"]
+#[ignore = "fails and slow, measured 2026-12-14 03:18 UTC with the prescribed column drive (release, 2-core machine at load 7): 150 s (diagnose 61 s, fit 88 s, 397 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes fitted within 0.7-3.6 % of the truth, but column viscous friction driven to its 0 bound and torque RMS 0.4297 -> 0.0500 N·m (8.6×) is 5.0× the 0.01 noise (limit 1.5×); the true-model floor on this campaign was not measured"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
     let o = hidden(&rig, &effects, seed() + 1, true, None);
     check_named_and_fitted(&o, &effects);
+}
+
+/// The noise floor: the true model, driven by the measured angle of its own noisy campaign
+/// (the hidden effect of the seed switched on), leaves a torque error at the noise level. The
+/// hidden-effect targets (1.5× the noise after a fit) need this floor well below them.
+#[test]
+#[ignore = "fails, measured 2026-12-14 03:53 UTC on the shipped baseline.toml (sha256 f0236d6e) and rotary_valve.csv (214b8d87): the true model scores torque RMS 0.0206 N·m = 2.06× the noise; on the LS-LG candidate valve (baseline c059d00f, table 91312557) 0.0185 N·m = 1.85× (0.0175 = 1.75× on the model of 03:01: steady 0.0155, hold 0.025, ramp 0.027, reversal 0.019) with the measured angle smoothed at 35 Hz and the model torque low-passed alike (docs/measurement.md, Limits); 1 s"]
+fn the_true_model_on_its_own_data_is_at_noise_level() {
+    let rig = rig();
+    let lib = library();
+    let s = seed();
+    let effect = lib[(s % lib.len() as u64) as usize];
+    let (truth, set) = hidden_effects(&rig.model, &[effect], s).unwrap();
+    let spec = quick(s);
+    let (c, _dir) = campaign(&rig, &truth, &spec, None);
+    let tight = hydrosteer_sim::measurement::fit::tightened(&c, FitOptions::default().solver_rtol);
+    let cmp = hydrosteer_sim::measurement::compare::compare(&tight, &truth).unwrap();
+    let mut overall = f64::NAN;
+    for e in cmp.errors.iter().filter(|e| e.channel == Channel::SwTorque) {
+        println!(
+            "  {set:?} {} {} n={} rms={:.4} bias={:+.4}",
+            e.group, e.value, e.n, e.rms, e.bias
+        );
+        if e.group == "all" {
+            overall = e.rms;
+        }
+    }
+    println!(
+        "true model torque RMS {overall:.4} N·m = {:.2}× the noise",
+        overall / spec.noise.torque_nm
+    );
+    assert!(
+        overall <= 1.2 * spec.noise.torque_nm,
+        "true model torque RMS {overall:.4} N·m above 1.2× the noise {}",
+        spec.noise.torque_nm
+    );
 }
 
 /// Gerotor commutation ripple, 42 (= N(N−1), N = 7) periods per revolution of the wheel, on

@@ -1,9 +1,11 @@
 //! Paper Table 2 as a campaign: the calibrated, symmetric baseline matches the mean of the
 //! clockwise and anticlockwise torques but not their split; `diagnose` points at the
 //! direction-dependent spring asymmetry; after `fit --with spring_asymmetry` the clockwise and
-//! anticlockwise torques each match Table 2 within 3 %. Runs on the short-stroke rig
-//! (sim/campaigns/short_rig.toml, 90° each way: the mean torque at constant speed does not
-//! depend on the stroke length once past the start) to keep the test quick.
+//! anticlockwise torques each match Table 2 within 3 %. Runs the shipped campaign
+//! (sim/campaigns/table2.toml) on the paper's rig, one revolution each way: a shorter stroke
+//! is not the same experiment (with 90° strokes the baseline's 50 rpm mean is 1.353 N·m
+//! instead of 1.472, because the stroke ends before the pressures settle, and the fit then
+//! trades the 50 rpm deficit against the 20 rpm row).
 
 mod common;
 
@@ -35,26 +37,10 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 (release, loaded 2-core machine): 86 s (diagnose 77 s, fit 8.6 s); baseline misses the split (CW -14..-22 %, CCW +10..+34 %), diagnose names spring_asymmetry (medium, 98 % explained, chi2/n 9.4 left); after the fit CW/CCW errors are -1.8/+1.2 % (1 rpm), -1.8/-1.6 % (10 rpm), +5.2/+0.6 % (20 rpm), -1.4/-0.2 % (50 rpm): 20 rpm CW misses 3 %"]
+#[ignore = "fails and slow, measured 2026-12-14 03:18 UTC on the full-revolution rig (on the LS-LG candidate valve, not shipped: baseline.toml sha256 c059d00f, rotary_valve.csv 91312557; release, 2-core machine at load 7): 292 s (diagnose 250 s, fit 40 s); baseline misses the split (CW -20.1..-12.8 %, CCW +17.8..+31.8 %), diagnose names spring_asymmetry first (medium, 98.9 % explained, chi2/n 6.1 left); after the fit CW/CCW errors are -1.3/+1.0 % (1 rpm), -1.5/-0.7 % (10 rpm), +4.2/-0.6 % (20 rpm), -1.2/+0.3 % (50 rpm): 20 rpm CW misses 3 %, because the measured split there (0.411 N·m) is the smallest of the four (0.458-0.528) and the fitted model mean at 20 rpm is 2.2 % above the measured one; with the measured means only a split within 0.464-0.483 N·m and model means within about 0.5 % could pass all eight"]
 fn table2_split_needs_spring_asymmetry_and_fits_within_3_percent() {
     assert!(common::real_tables(), "areas/ tables missing (README)");
-    let dir = tempfile::tempdir().unwrap();
-    let repo = common::repo();
-    std::fs::copy(
-        repo.join("sim/campaigns/table2.csv"),
-        dir.path().join("table2.csv"),
-    )
-    .unwrap();
-    let rig = repo.join("sim/campaigns/short_rig.toml");
-    std::fs::write(
-        dir.path().join("c.toml"),
-        format!(
-            "rig = {:?}\n[[summary]]\ntable = \"table2.csv\"\ntorque_uncertainty = \"0.01 N·m\"\n",
-            rig.to_string_lossy()
-        ),
-    )
-    .unwrap();
-    let c = Campaign::load(&dir.path().join("c.toml")).unwrap();
+    let c = Campaign::load(&common::repo().join("sim/campaigns/table2.toml")).unwrap();
     let model = c.rig.model.clone();
     let before = split_errors(&c, &model);
     println!("baseline CW/CCW errors (%): {before:?}");

@@ -45,14 +45,18 @@ fn steady_circle_yaw_rate_matches_the_closed_form() {
     );
 }
 
-/// Steering-wheel angle (deg) where `q` (deg) first crosses `level` going up after sample `from`.
-fn crossing(q: &[f64], sw: &[f64], level: f64, from: usize) -> Option<(usize, f64)> {
+/// Where `q` (deg) first crosses `level` going up after sample `from`: the sample before the
+/// crossing and the fraction of the way to the next one.
+fn crossing(q: &[f64], level: f64, from: usize) -> Option<(usize, f64)> {
     (from..q.len() - 1)
         .find(|&i| q[i] < level && q[i + 1] >= level)
-        .map(|i| {
-            let s = (level - q[i]) / (q[i + 1] - q[i]);
-            (i, sw[i] + s * (sw[i + 1] - sw[i]))
-        })
+        .map(|i| (i, (level - q[i]) / (q[i + 1] - q[i])))
+}
+
+/// Column `v` at a crossing of [`crossing`], interpolated linearly between the two samples
+/// (near a lock the wheels can move a few cm³ of chamber volume per sample).
+fn at_crossing(v: &[f64], (i, s): (usize, f64)) -> f64 {
+    v[i] + s * (v[i + 1] - v[i])
 }
 
 struct LockToLock {
@@ -90,13 +94,18 @@ fn lock_to_lock(pilot_area: f64) -> LockToLock {
         .expect("the wheel reached the right lock");
     let qa = lock.q_right_lock.to_degrees() + 1.0;
     let qb = lock.q_left_lock.to_degrees() - 1.0;
-    let (ia, swa) = crossing(q, sw, qa, start).expect("left wheel leaves the right lock");
-    let (ib, swb) = crossing(q, sw, qb, ia).expect("left wheel reaches the left lock");
+    let a = crossing(q, qa, start).expect("left wheel leaves the right lock");
+    let b = crossing(q, qb, a.0).expect("left wheel reaches the left lock");
+    let (swa, swb) = (at_crossing(sw, a), at_crossing(sw, b));
     let (vl_a, _) = tractor.load.chamber_volumes(qa.to_radians());
     let (vl_b, _) = tractor.load.chamber_volumes(qb.to_radians());
     let vo = r.column("V_orbit_out_cm3").unwrap();
     let vl = r.column("V_L_cm3").unwrap();
-    let revs = (sw[ib] - sw[ia]) / 360.0;
+    let revs = (swb - swa) / 360.0;
+    let (orbit_volume, l_volume) = (
+        (at_crossing(vo, b) - at_crossing(vo, a)).abs() * 1e-6,
+        (at_crossing(vl, b) - at_crossing(vl, a)) * 1e-6,
+    );
     // both stops were reached
     let wr = r.column("wheel_right_deg").unwrap();
     let stop = tractor.load.end_stop.max_angle.to_degrees();
@@ -105,9 +114,9 @@ fn lock_to_lock(pilot_area: f64) -> LockToLock {
     let out = LockToLock {
         turns: (swb - swa) / 360.0,
         expected: (vl_b - vl_a) / displacement,
-        orbit_per_rev: (vo[ib] - vo[ia]).abs() * 1e-6 / revs,
-        orbit_volume: (vo[ib] - vo[ia]).abs() * 1e-6,
-        l_volume: (vl[ib] - vl[ia]) * 1e-6,
+        orbit_per_rev: orbit_volume / revs,
+        orbit_volume,
+        l_volume,
         displacement,
     };
     println!(
@@ -142,7 +151,10 @@ fn lock_to_lock_the_orbit_meters_its_displacement() {
 /// The criterion: turns within 3 % of swept volume / displacement. It fails with the
 /// shipped valve table: at the metering angle (≈3.2–4°) LS-T is not yet shut when LS-L opens,
 /// so 4 % of the metered oil goes L → LS → T (static LS, +4.4 % turns); the shipped dynamic LS
-/// pilot adds oil past the orbit instead (−7 %). Run with `--ignored` to see the figures.
+/// pilot adds oil past the orbit instead (−7 %). A valve that senses the metering gallery
+/// (LS-LG / LS-RG opening with P-LG / P-RG) was measured at −1.5 % dynamic and +5.2 % static
+/// (the shift valve's transition then sets the error) but not shipped: docs/vehicle.md. Run
+/// with `--ignored` to see the figures.
 #[test]
 #[ignore = "fails with the shipped valve table (LS-T / LS-L overlap): docs/vehicle.md"]
 fn lock_to_lock_turns_match_swept_volume_over_displacement() {

@@ -90,7 +90,7 @@ pub fn run(args: Args) -> Result<(), String> {
         eprintln!("steer run: {note}");
     }
     for file in &fresh.regenerated {
-        eprintln!("steer run: regenerated {}", file.display());
+        eprintln!("steer run: regenerated {}", tidy(file).display());
     }
     let model = Model::load(&model_file).map_err(|e| e.to_string())?;
     if args.out.is_file() {
@@ -155,4 +155,38 @@ pub fn run(args: Args) -> Result<(), String> {
         args.out.display()
     );
     Ok(())
+}
+
+/// `a/b/../c` → `a/c` without touching the file system, so the messages name a file the way a
+/// person would type it (the freshness check joins paths relative to each file that names them).
+fn tidy(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for part in path.components() {
+        match part {
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tidy;
+    use std::path::Path;
+
+    #[test]
+    fn tidy_removes_parent_steps_after_names_only() {
+        assert_eq!(
+            tidy(Path::new("sim/manoeuvres/../models/../../areas/x.csv")),
+            Path::new("areas/x.csv")
+        );
+        assert_eq!(tidy(Path::new("../a/./b")), Path::new("../a/b"));
+    }
 }

@@ -16,6 +16,7 @@ use super::valve_frame::{FittedFrame, FrameHint, recommended_band, valve_frame_f
 use super::vec3::{cross, dot, norm, normalize, perpendicular_basis, scale, sub};
 use crate::error::Result;
 use crate::mesh::Mesh;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// What a part is, which decides the interface surface.
@@ -204,9 +205,25 @@ fn fmt_place(p: &Place, unit: &str) -> String {
     )
 }
 
-/// Check one mesh; see the module documentation. `unit` only labels lengths in messages.
-pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: &str) -> PartCheck {
-    let topo = topology(mesh);
+/// What [`check_part`] finds at the part's interface surfaces: errors, warnings, places,
+/// the interfaces and the frame that locates the places.
+type InterfaceFindings = (
+    Vec<String>,
+    Vec<String>,
+    Vec<Place>,
+    Vec<InterfaceCheck>,
+    Option<Frame>,
+);
+
+/// Fit, snap and slice each interface surface of the part's role, and look for ambiguous
+/// outlines and self-intersections near it.
+fn check_interfaces(
+    path: &Path,
+    mesh: &Mesh,
+    role: Role,
+    hint: &FrameHint,
+    unit: &str,
+) -> InterfaceFindings {
     let mut errors = Vec::new();
     let mut warnings = Vec::new();
     let mut places = Vec::new();
@@ -229,8 +246,10 @@ pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: 
         };
         let frame = Frame::from_fit(&fit, hint);
         frame_for_places.get_or_insert(frame);
-        let mut local = mesh.clone();
-        local.transform(|p| frame.local(p));
+        let mut local = Mesh {
+            vertices: mesh.vertices.par_iter().map(|&p| frame.local(p)).collect(),
+            triangles: mesh.triangles.clone(),
+        };
         let r = fit.radius;
         let band = recommended_band(fit.sigma, r);
         let snapped = snap_to_interface(&mut local, r, band);
@@ -359,6 +378,16 @@ pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: 
             z_range,
         });
     }
+    (errors, warnings, places, interfaces, frame_for_places)
+}
+
+/// Check one mesh; see the module documentation. `unit` only labels lengths in messages.
+pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: &str) -> PartCheck {
+    // The topology and the interfaces do not depend on each other: both at once.
+    let (topo, (errors, mut warnings, mut places, interfaces, frame_for_places)) = rayon::join(
+        || topology(mesh),
+        || check_interfaces(path, mesh, role, hint, unit),
+    );
     let frame = frame_for_places.unwrap_or(Frame {
         origin: [0.0; 3],
         z: [0.0, 0.0, 1.0],
@@ -481,8 +510,10 @@ pub fn check_meshes(
             .unwrap_or_else(|| "unit".into())
     });
     let short = unit.split_whitespace().next().unwrap_or("").to_string();
+    // The parts at the same time: each check is partly serial (hole chaining, outline
+    // chaining, the vertex buckets of the topology).
     let parts: Vec<PartCheck> = inputs
-        .iter()
+        .par_iter()
         .map(|(p, m, r)| check_part(p, m, *r, hint, &short))
         .collect();
     let mut frame = None;

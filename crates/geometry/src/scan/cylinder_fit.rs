@@ -111,6 +111,19 @@ fn stride(mesh: &Mesh) -> usize {
     (mesh.triangles.len() / SAMPLE_TRIANGLES).max(1)
 }
 
+/// The normals, areas and centroids of every `stride`-th triangle, computed once: the
+/// estimation passes (about a dozen) then scan one compact array instead of gathering three
+/// scattered vertices per triangle each time (the whole fit of a 5 M-triangle part: 0.54 →
+/// 0.31 CPU-s).
+/// Element `j` is triangle `j·stride`.
+fn sample(mesh: &Mesh) -> Vec<TriNormal> {
+    mesh.triangles
+        .par_iter()
+        .step_by(stride(mesh))
+        .map(|t| tri_normal(mesh, t))
+        .collect()
+}
+
 struct TriNormal {
     unit: [f64; 3],
     area: f64,
@@ -132,14 +145,11 @@ fn tri_normal(mesh: &Mesh, t: &[u32; 3]) -> TriNormal {
     }
 }
 
-/// `Σ area · n nᵀ` over the triangles passing `keep`.
-fn normal_tensor(mesh: &Mesh, keep: impl Fn(&TriNormal) -> bool + Sync) -> Matrix3<f64> {
-    mesh.triangles
-        .par_iter()
-        .step_by(stride(mesh))
-        .fold(Matrix3::zeros, |mut m, t| {
-            let tn = tri_normal(mesh, t);
-            if tn.area > 0.0 && keep(&tn) {
+/// `Σ area · n nᵀ` over the sampled triangles passing `keep`.
+fn normal_tensor(tris: &[TriNormal], keep: impl Fn(&TriNormal) -> bool + Sync) -> Matrix3<f64> {
+    tris.par_iter()
+        .fold(Matrix3::zeros, |mut m, tn| {
+            if tn.area > 0.0 && keep(tn) {
                 let n = nalgebra::Vector3::from(tn.unit);
                 m += n * n.transpose() * tn.area;
             }
@@ -160,12 +170,9 @@ fn smallest_eigenvector(m: &Matrix3<f64>) -> [f64; 3] {
     normalize([v[0], v[1], v[2]])
 }
 
-fn side_area(mesh: &Mesh, a: [f64; 3], sin_max: f64) -> f64 {
-    mesh.triangles
-        .par_iter()
-        .step_by(stride(mesh))
-        .map(|t| {
-            let tn = tri_normal(mesh, t);
+fn side_area(tris: &[TriNormal], a: [f64; 3], sin_max: f64) -> f64 {
+    tris.par_iter()
+        .map(|tn| {
             if dot(tn.unit, a).abs() < sin_max {
                 tn.area
             } else {
@@ -175,12 +182,13 @@ fn side_area(mesh: &Mesh, a: [f64; 3], sin_max: f64) -> f64 {
         .sum()
 }
 
-/// Estimate the axis direction from the triangle normals (step 1 of the module doc).
-fn axis_direction(mesh: &Mesh, hint: Option<[f64; 3]>) -> [f64; 3] {
+/// Estimate the axis direction from the sampled triangles' normals (step 1 of the module
+/// doc).
+fn axis_direction(tris: &[TriNormal], hint: Option<[f64; 3]>) -> [f64; 3] {
     let mut a = match hint {
         Some(h) => normalize(h),
         None => {
-            let m = normal_tensor(mesh, |_| true);
+            let m = normal_tensor(tris, |_| true);
             let e = nalgebra::SymmetricEigen::new(m);
             let cands: Vec<[f64; 3]> = (0..3)
                 .map(|k| {
@@ -192,7 +200,7 @@ fn axis_direction(mesh: &Mesh, hint: Option<[f64; 3]>) -> [f64; 3] {
             let mut best = cands[0];
             let mut best_area = -1.0;
             for c in cands {
-                let s = side_area(mesh, c, sin6);
+                let s = side_area(tris, c, sin6);
                 if s > best_area {
                     best_area = s;
                     best = c;
@@ -204,7 +212,7 @@ fn axis_direction(mesh: &Mesh, hint: Option<[f64; 3]>) -> [f64; 3] {
     let sin15 = 15f64.to_radians().sin();
     for _ in 0..4 {
         let a0 = a;
-        let m = normal_tensor(mesh, |tn| dot(tn.unit, a0).abs() < sin15);
+        let m = normal_tensor(tris, |tn| dot(tn.unit, a0).abs() < sin15);
         let mut na = smallest_eigenvector(&m);
         if dot(na, a0) < 0.0 {
             na = scale(na, -1.0);
@@ -248,18 +256,15 @@ fn is_selected(tn: &TriNormal, surface: Surface, a: [f64; 3], center: [f64; 3]) 
 
 /// Centre of the selected surface on a plane perpendicular to `a` (step 2), returned as a
 /// 3-D point.
-fn axis_center(mesh: &Mesh, surface: Surface, a: [f64; 3]) -> Result<[f64; 3], String> {
+fn axis_center(tris: &[TriNormal], surface: Surface, a: [f64; 3]) -> Result<[f64; 3], String> {
     let (e1, e2) = perpendicular_basis(a);
     let sin15 = 15f64.to_radians().sin();
     // Start: area-weighted centroid of the side triangles.
-    let (sum, area) = mesh
-        .triangles
+    let (sum, area) = tris
         .par_iter()
-        .step_by(stride(mesh))
         .fold(
             || ([0.0; 3], 0.0),
-            |(s, w), t| {
-                let tn = tri_normal(mesh, t);
+            |(s, w), tn| {
                 if tn.area > 0.0 && dot(tn.unit, a).abs() < sin15 {
                     (add(s, scale(tn.centroid, tn.area)), w + tn.area)
                 } else {
@@ -275,15 +280,12 @@ fn axis_center(mesh: &Mesh, surface: Surface, a: [f64; 3]) -> Result<[f64; 3], S
     for _ in 0..3 {
         let c0 = center;
         // Kåsa: minimise Σ w (u² + v² + D u + E v + F)² in plane coordinates (u, v).
-        let (m, rhs) = mesh
-            .triangles
+        let (m, rhs) = tris
             .par_iter()
-            .step_by(stride(mesh))
             .fold(
                 || (Matrix3::<f64>::zeros(), nalgebra::Vector3::<f64>::zeros()),
-                |(mut m, mut rhs), t| {
-                    let tn = tri_normal(mesh, t);
-                    if dot(tn.unit, a).abs() < sin15 && is_selected(&tn, surface, a, c0) {
+                |(mut m, mut rhs), tn| {
+                    if dot(tn.unit, a).abs() < sin15 && is_selected(tn, surface, a, c0) {
                         let y = sub(tn.centroid, c0);
                         let (u, v) = (dot(y, e1), dot(y, e2));
                         let row = nalgebra::Vector3::new(u, v, 1.0);
@@ -336,12 +338,22 @@ fn fit_cylinder_inner(
     if mesh.triangles.is_empty() {
         return Err("the mesh has no triangles".into());
     }
-    let a = axis_direction(mesh, hint.axis_dir);
-    let center = axis_center(mesh, surface, a)?;
-    let r0 = radius_peak(mesh, surface, a, center)?;
+    let tris = sample(mesh);
+    let a = axis_direction(&tris, hint.axis_dir);
+    let center = axis_center(&tris, surface, a)?;
+    let r0 = radius_peak(&tris, surface, a, center)?;
     let bin = r0.1;
-    // First round: vertices of the selected triangles near the peak.
-    let pts = gather(mesh, surface, a, center, r0.0, 3.0 * bin, stride(mesh));
+    // First round: vertices of the sampled selected triangles near the peak.
+    let pts = gather(
+        mesh,
+        Which::Sampled(&tris, stride(mesh)),
+        surface,
+        a,
+        center,
+        r0.0,
+        3.0 * bin,
+    );
+    drop(tris);
     if pts.len() < 10 {
         return Err(format!(
             "only {} vertices on the {surface:?} surface",
@@ -353,12 +365,12 @@ fn fit_cylinder_inner(
     let band = (6.0 * fit.sigma).max(2.0 * bin);
     let pts2 = gather(
         mesh,
+        Which::Every,
         surface,
         fit.axis_dir,
         fit.axis_point,
         fit.radius,
         band,
-        1,
     );
     if pts2.len() >= 10 {
         let it1 = fit.iterations;
@@ -380,18 +392,15 @@ fn fit_cylinder_inner(
 
 /// The radius of the selected surface's peak and the histogram bin width.
 fn radius_peak(
-    mesh: &Mesh,
+    tris: &[TriNormal],
     surface: Surface,
     a: [f64; 3],
     center: [f64; 3],
 ) -> Result<(f64, f64), String> {
-    let sel: Vec<(f64, f64)> = mesh
-        .triangles
+    let sel: Vec<(f64, f64)> = tris
         .par_iter()
-        .step_by(stride(mesh))
-        .filter_map(|t| {
-            let tn = tri_normal(mesh, t);
-            if is_selected(&tn, surface, a, center) {
+        .filter_map(|tn| {
+            if is_selected(tn, surface, a, center) {
                 Some((radial_distance(tn.centroid, center, a), tn.area))
             } else {
                 None
@@ -483,31 +492,54 @@ fn noise_sigma(mesh: &Mesh, fit: &CylinderFit, bin: f64) -> f64 {
     sigma
 }
 
+/// Which triangles [`gather`] looks at.
+enum Which<'a> {
+    /// The sampled triangles (element `j` is triangle `j·stride`), already computed.
+    Sampled(&'a [TriNormal], usize),
+    /// Every triangle of the mesh.
+    Every,
+}
+
 /// Vertices of the selected triangles within `band` of the cylinder, with area weights.
 fn gather(
     mesh: &Mesh,
+    which: Which,
     surface: Surface,
     a: [f64; 3],
     p: [f64; 3],
     r: f64,
     band: f64,
-    step: usize,
 ) -> Vec<([f64; 3], f64)> {
+    let keep = |tn: &TriNormal| {
+        is_selected(tn, surface, a, p) && (radial_distance(tn.centroid, p, a) - r).abs() <= band
+    };
+    // The selection in parallel; the weights summed in triangle order, as f32, so the result
+    // does not depend on the number of threads.
+    let third = |tn: &TriNormal| (tn.area / 3.0) as f32;
+    let chosen: Vec<(usize, f32)> = match which {
+        Which::Sampled(tris, k) => tris
+            .par_iter()
+            .enumerate()
+            .filter_map(|(j, tn)| keep(tn).then(|| (j * k, third(tn))))
+            .collect(),
+        Which::Every => mesh
+            .triangles
+            .par_iter()
+            .enumerate()
+            .filter_map(|(t, tri)| {
+                let tn = tri_normal(mesh, tri);
+                keep(&tn).then(|| (t, third(&tn)))
+            })
+            .collect(),
+    };
     let mut weight = vec![0f32; mesh.vertices.len()];
-    for t in mesh.triangles.iter().step_by(step) {
-        let tn = tri_normal(mesh, t);
-        if !is_selected(&tn, surface, a, p) {
-            continue;
-        }
-        if (radial_distance(tn.centroid, p, a) - r).abs() > band {
-            continue;
-        }
-        for &i in t {
-            weight[i as usize] += (tn.area / 3.0) as f32;
+    for (t, w) in chosen {
+        for &i in &mesh.triangles[t] {
+            weight[i as usize] += w;
         }
     }
     weight
-        .iter()
+        .par_iter()
         .enumerate()
         .filter(|(i, w)| **w > 0.0 && (radial_distance(mesh.vertices[*i], p, a) - r).abs() <= band)
         .map(|(i, w)| (mesh.vertices[i], *w as f64))

@@ -195,7 +195,6 @@ pub fn topology(mesh: &Mesh) -> Topology {
         })
         .collect();
     let mut duplicated = Findings::default();
-    let mut degenerate = Findings::default();
     for (t, dup) in dup_of.iter().enumerate() {
         if let Some(o) = *dup {
             duplicated.push(TriangleDefect {
@@ -205,15 +204,23 @@ pub fn topology(mesh: &Mesh) -> Topology {
                 area: area(t),
             });
         }
-        let a = area(t);
-        if repeats(t) || a <= area_floor {
-            degenerate.push(TriangleDefect {
-                triangle: t,
-                duplicate_of: None,
-                location: centroid(t),
-                area: a,
-            });
-        }
+    }
+    // Every triangle's area, in parallel; the degenerate ones listed in triangle order.
+    let degenerate_tris: Vec<(usize, f64)> = (0..nt)
+        .into_par_iter()
+        .filter_map(|t| {
+            let a = area(t);
+            (repeats(t) || a <= area_floor).then_some((t, a))
+        })
+        .collect();
+    let mut degenerate = Findings::default();
+    for (t, a) in degenerate_tris {
+        degenerate.push(TriangleDefect {
+            triangle: t,
+            duplicate_of: None,
+            location: centroid(t),
+            area: a,
+        });
     }
     let skip = |t: usize| dup_of[t].is_some() || repeats(t);
 

@@ -57,20 +57,22 @@ pub fn snap_to_interface(mesh: &mut Mesh, radius: f64, band: f64) -> usize {
 /// `r = radius` (to within `1e-9·R`): the slicing offset must exceed it, or the chords of
 /// the interface surface dip through the slicing cylinder.
 pub fn max_sagitta(mesh: &Mesh, radius: f64) -> f64 {
-    let on = |v: [f64; 3]| ((v[0] * v[0] + v[1] * v[1]).sqrt() - radius).abs() <= 1e-9 * radius;
+    // Once a vertex rather than twice an edge (six square roots a triangle).
+    let on: Vec<bool> = mesh
+        .vertices
+        .par_iter()
+        .map(|v| ((v[0] * v[0] + v[1] * v[1]).sqrt() - radius).abs() <= 1e-9 * radius)
+        .collect();
     mesh.triangles
         .par_iter()
         .map(|t| {
             let mut s: f64 = 0.0;
             for k in 0..3 {
-                let (a, b) = (
-                    mesh.vertices[t[k] as usize],
-                    mesh.vertices[t[(k + 1) % 3] as usize],
-                );
-                if on(a) && on(b) {
+                let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                if on[i] && on[j] {
                     // The chord's lowest radius depends on its angular extent only (an axial
                     // edge has none): R − R·cos(Δθ/2), with the chord across the axis.
-                    let d = sub(a, b);
+                    let d = sub(mesh.vertices[i], mesh.vertices[j]);
                     let c2 = (d[0] * d[0] + d[1] * d[1]).min(4.0 * radius * radius);
                     s = s.max(radius - (radius * radius - c2 / 4.0).sqrt());
                 }

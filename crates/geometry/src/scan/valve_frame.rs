@@ -14,6 +14,7 @@ use super::cylinder_fit::{CylinderFit, FitHint, Surface, axis_angle_deg, fit_cyl
 use super::vec3::{add, cross, dot, norm, normalize, perpendicular_basis, scale, sub};
 use crate::error::{GeometryError, Result};
 use crate::mesh::Mesh;
+use rayon::prelude::*;
 use std::path::Path;
 
 /// Number of noise standard deviations in the snapping band: with Gaussian noise the
@@ -88,9 +89,14 @@ impl FittedFrame {
 
     /// A copy of `mesh` in the valve frame.
     pub fn mesh_to_valve(&self, mesh: &Mesh) -> Mesh {
-        let mut m = mesh.clone();
-        m.transform(|p| self.to_valve(p));
-        m
+        Mesh {
+            vertices: mesh
+                .vertices
+                .par_iter()
+                .map(|&p| self.to_valve(p))
+                .collect(),
+            triangles: mesh.triangles.clone(),
+        }
     }
 }
 
@@ -114,10 +120,13 @@ pub fn fit_valve_frame(
     let fh = FitHint {
         axis_dir: hint.axis_dir,
     };
-    let fs = fit_cylinder(spool_path, spool, Surface::Outer, &fh)?;
-    // The sleeve is fitted independently, its sign aligned on the spool's afterwards, so the
-    // angle between the axes is a real check.
-    let fb = fit_cylinder(sleeve_path, sleeve, Surface::Bore, &fh)?;
+    // The sleeve is fitted independently (and at the same time), its sign aligned on the
+    // spool's afterwards, so the angle between the axes is a real check.
+    let (fs, fb) = rayon::join(
+        || fit_cylinder(spool_path, spool, Surface::Outer, &fh),
+        || fit_cylinder(sleeve_path, sleeve, Surface::Bore, &fh),
+    );
+    let (fs, fb) = (fs?, fb?);
     valve_frame_from_fits(spool_path, fs, sleeve_path, fb, hint)
 }
 
@@ -226,9 +235,14 @@ pub fn snapped_pair_in_frame(
     spool: &Mesh,
     sleeve: &Mesh,
 ) -> (Mesh, Mesh, usize, usize) {
-    let mut s = frame.mesh_to_valve(spool);
-    let mut b = frame.mesh_to_valve(sleeve);
-    let ns = super::interface_outline::snap_to_interface(&mut s, frame.radius_spool, frame.band);
-    let nb = super::interface_outline::snap_to_interface(&mut b, frame.radius_bore, frame.band);
+    let in_frame = |mesh: &Mesh, radius: f64| {
+        let mut m = frame.mesh_to_valve(mesh);
+        let n = super::interface_outline::snap_to_interface(&mut m, radius, frame.band);
+        (m, n)
+    };
+    let ((s, ns), (b, nb)) = rayon::join(
+        || in_frame(spool, frame.radius_spool),
+        || in_frame(sleeve, frame.radius_bore),
+    );
     (s, b, ns, nb)
 }

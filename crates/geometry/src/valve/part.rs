@@ -44,8 +44,9 @@ pub struct Part {
     pub sha256: String,
 }
 
-/// Read a mesh file once: parse it and hash the same bytes (in parallel), so the table's
-/// metadata names exactly the content it was computed from.
+/// Read a mesh file once: hash its bytes chunk by chunk as they arrive (each chunk still in
+/// cache), then parse the same bytes, so the table's metadata names exactly the content it
+/// was computed from without a second pass over the file in memory.
 pub fn read_and_hash(path: &Path) -> Result<(Mesh, String)> {
     let ext = path
         .extension()
@@ -60,9 +61,38 @@ pub fn read_and_hash(path: &Path) -> Result<(Mesh, String)> {
             return Ok((mesh, crate::output::sha256_file(path)?));
         }
     };
-    let bytes = std::fs::read(path).map_err(|e| GeometryError::io(path, "reading", e))?;
-    let (mesh, hash) = rayon::join(|| parse(path, &bytes), || crate::output::sha256_hex(&bytes));
-    Ok((mesh?, hash))
+    let (bytes, hash) = read_hashing(path)?;
+    Ok((parse(path, &bytes)?, hash))
+}
+
+/// The whole file and the lower-case hex SHA-256 of its bytes, hashed while reading.
+fn read_hashing(path: &Path) -> Result<(Vec<u8>, String)> {
+    use sha2::{Digest, Sha256};
+    use std::io::Read;
+    let err = |e: std::io::Error| GeometryError::io(path, "reading", e);
+    let mut file = std::fs::File::open(path).map_err(err)?;
+    let size = file.metadata().map(|m| m.len() as usize).unwrap_or(0);
+    // One byte more than the size, so a file that has not grown is read with no reallocation.
+    let mut bytes = Vec::with_capacity(size + 1);
+    let mut hasher = Sha256::new();
+    const CHUNK: usize = 4 << 20;
+    loop {
+        let start = bytes.len();
+        let n = (&mut file)
+            .take(CHUNK as u64)
+            .read_to_end(&mut bytes)
+            .map_err(err)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&bytes[start..]);
+    }
+    let hex = hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect::<String>();
+    Ok((bytes, hex))
 }
 
 fn mm(m: f64) -> String {

@@ -255,11 +255,18 @@ impl SenseCandidate {
     }
 }
 
-/// Both senses of the fitted axis, each with both parts snapped (metres), checked for
-/// ambiguous openings and the sleeve sliced. The fit fixes the axis line only: its sign is
-/// the one that puts a sleeve opening in every port band of the manifest (the bands are
-/// measured from the lower end of the sleeve's bore along the axis). Computed once: a tie of
-/// the senses (symmetric bands) continues both from here rather than snapping again.
+/// The first sense of the fitted axis with both parts snapped (metres), checked for
+/// ambiguous openings and the sleeve sliced, and the second sense as far as it is known
+/// without recomputing it. The fit fixes the axis line only: its sign is the one that puts a
+/// sleeve opening in every port band of the manifest (the bands are measured from the lower
+/// end of the sleeve's bore along the axis).
+///
+/// The second sense is the first turned half a turn about its x axis: (x, y, z) →
+/// (x, −y, L − z), with L the distance between the two frames' origins along the axis. Both
+/// senses snap and slice the same cylinders of the same meshes, so the ambiguity check (a
+/// property of the surfaces) runs once, and the second sense's sleeve openings, for its rank,
+/// are the first's mirrored ([`mirror_opening`]). It is snapped and sliced from the meshes
+/// only when it ranks higher and its own table is the one written.
 fn sense_candidates(
     frame: &FittedFrame,
     paths: [&Path; 2],
@@ -267,7 +274,7 @@ fn sense_candidates(
     manifest: &Manifest,
     depth: f64,
     tol: f64,
-) -> Result<[SenseCandidate; 2]> {
+) -> Result<(SenseCandidate, OtherSense)> {
     let unit = manifest.unit.metres;
     let [spool_path, sleeve_path] = paths;
     let flipped = {
@@ -277,40 +284,137 @@ fn sense_candidates(
         fb.axial_range = (-fb.axial_range.1, -fb.axial_range.0);
         scan::valve_frame_from_fits(spool_path, fs, sleeve_path, fb, &FrameHint::default())?
     };
-    let candidate = |f: &FittedFrame| -> Result<SenseCandidate> {
-        let (mut s, mut b, ns, nb) = scan::snapped_pair_in_frame(f, raw[0], raw[1]);
-        // Both senses are checked: either may be the one used, or both (a tie).
-        check_ambiguities(&s, &b, f, [spool_path, sleeve_path], depth / unit)?;
-        s.transform(|p| p.map(|c| c * unit));
-        b.transform(|p| p.map(|c| c * unit));
-        let sliced = openings(
-            &b,
-            f.radius_bore * unit + depth,
-            manifest.interface_radius,
-            tol,
-            sleeve_path,
-        )?;
-        let in_band = |z: f64| manifest.ports.iter().any(|p| z >= p.z_min && z <= p.z_max);
-        let score = sliced.0.iter().filter(|o| in_band(o.centre()[1])).count();
-        let all = manifest.ports.iter().all(|p| {
-            sliced
-                .0
-                .iter()
-                .any(|o| (p.z_min..=p.z_max).contains(&o.centre()[1]))
-        });
-        Ok(SenseCandidate {
-            score,
-            all,
-            frame: *f,
-            spool: s,
-            sleeve: b,
-            snapped: (ns, nb),
-            sliced,
-        })
+    let (s, b, ns, nb) = scan::snapped_pair_in_frame(frame, raw[0], raw[1]);
+    check_ambiguities(&s, &b, frame, [spool_path, sleeve_path], depth / unit)?;
+    let first = sliced_candidate(frame, s, b, (ns, nb), manifest, depth, tol, sleeve_path)?;
+    let shift = (0..3)
+        .map(|k| (flipped.origin[k] - frame.origin[k]) * frame.axis_dir[k])
+        .sum::<f64>()
+        * unit;
+    let mirrored: Vec<_> = first
+        .sliced
+        .0
+        .iter()
+        .map(|o| mirror_opening(o, manifest.interface_radius, shift))
+        .collect();
+    let (score, all) = band_score(&mirrored, manifest);
+    Ok((
+        first,
+        OtherSense {
+            frame: flipped,
+            rank: (all, score),
+            shift,
+        },
+    ))
+}
+
+/// The second sense of the fitted axis, before it is computed from the meshes.
+struct OtherSense {
+    frame: FittedFrame,
+    /// Its rank, from the first sense's sleeve openings mirrored.
+    rank: (bool, usize),
+    /// L of the mirror (x, −y, L − z) from the first sense to this one, metres.
+    shift: f64,
+}
+
+/// Sleeve openings whose centre lies in a port band, and whether every band holds one.
+fn band_score(ops: &[super::openings::Opening], manifest: &Manifest) -> (usize, bool) {
+    let in_band = |z: f64| manifest.ports.iter().any(|p| z >= p.z_min && z <= p.z_max);
+    let score = ops.iter().filter(|o| in_band(o.centre()[1])).count();
+    let all = manifest.ports.iter().all(|p| {
+        ops.iter()
+            .any(|o| (p.z_min..=p.z_max).contains(&o.centre()[1]))
+    });
+    (score, all)
+}
+
+/// One sense from its snapped parts (mesh unit): scaled to metres and the sleeve sliced.
+#[allow(clippy::too_many_arguments)]
+fn sliced_candidate(
+    f: &FittedFrame,
+    mut s: Mesh,
+    mut b: Mesh,
+    snapped: (usize, usize),
+    manifest: &Manifest,
+    depth: f64,
+    tol: f64,
+    sleeve_path: &Path,
+) -> Result<SenseCandidate> {
+    let unit = manifest.unit.metres;
+    s.transform(|p| p.map(|c| c * unit));
+    b.transform(|p| p.map(|c| c * unit));
+    let sliced = openings(
+        &b,
+        f.radius_bore * unit + depth,
+        manifest.interface_radius,
+        tol,
+        sleeve_path,
+    )?;
+    let (score, all) = band_score(&sliced.0, manifest);
+    Ok(SenseCandidate {
+        score,
+        all,
+        frame: *f,
+        spool: s,
+        sleeve: b,
+        snapped,
+        sliced,
+    })
+}
+
+/// An unrolled outline (x = R·θ, z) seen from the other sense of the axis: θ → −θ and
+/// z → `shift` − z (half a turn about the frame's x axis, so still counter-clockwise), with
+/// its mean angle put back in [0, 2π) as the slicer does.
+fn mirror_opening(
+    o: &super::openings::Opening,
+    r_unroll: f64,
+    shift: f64,
+) -> super::openings::Opening {
+    let tau = std::f64::consts::TAU;
+    let n = o.polygon.len().max(1) as f64;
+    let mean = -o.polygon.iter().map(|p| p[0]).sum::<f64>() / n / r_unroll;
+    let turn = tau * (mean / tau).floor() * r_unroll;
+    super::openings::Opening::new(
+        o.polygon
+            .iter()
+            .map(|p| [-p[0] - turn, shift - p[1]])
+            .collect(),
+    )
+}
+
+/// Both parts in the valve frame (metres) checked on their own ([`Part::in_frame`]), in
+/// parallel; the spool's error, if any, comes first, and its warnings before the sleeve's.
+fn parts_in_frame(
+    paths: [&Path; 2],
+    meshes: [Mesh; 2],
+    sha: [String; 2],
+    manifest: &Manifest,
+    warnings: &mut Vec<String>,
+) -> Result<(Part, Part)> {
+    let [spool_path, sleeve_path] = paths;
+    let [spool_mesh, sleeve_mesh] = meshes;
+    let [spool_sha, sleeve_sha] = sha;
+    let check = |path, role, mesh, sha| {
+        let mut w = Vec::new();
+        Part::in_frame(path, role, mesh, sha, manifest, &mut w).map(|p| (p, w))
     };
-    let first = candidate(frame)?;
-    let second = candidate(&flipped)?;
-    Ok([first, second])
+    let (spool, sleeve) = rayon::join(
+        || check(spool_path, Role::Spool, spool_mesh, spool_sha),
+        || check(sleeve_path, Role::Sleeve, sleeve_mesh, sleeve_sha),
+    );
+    let (spool, ws) = spool?;
+    let (sleeve, wb) = sleeve?;
+    warnings.extend(ws);
+    warnings.extend(wb);
+    Ok((spool, sleeve))
+}
+
+/// How the parts are put in the valve frame: the manifest's axis (the meshes as read), or
+/// one sense of the fitted axis (snapped, the sleeve already sliced), with the L of the
+/// mirror (x, −y, L − z, metres) to the other sense when its table is wanted too (a tie).
+enum Placed {
+    Declared(Mesh, Mesh),
+    Fitted(Box<SenseCandidate>, Option<f64>),
 }
 
 /// The parts of one sense checked on their own, with the sleeve's openings and the frame
@@ -323,23 +427,7 @@ fn fitted_pair(
     depth: f64,
     warnings: &mut Vec<String>,
 ) -> Result<(Part, Part, Sliced, FrameReport)> {
-    let [spool_path, sleeve_path] = paths;
-    let spool = Part::in_frame(
-        spool_path,
-        Role::Spool,
-        c.spool,
-        sha[0].clone(),
-        manifest,
-        warnings,
-    )?;
-    let sleeve = Part::in_frame(
-        sleeve_path,
-        Role::Sleeve,
-        c.sleeve,
-        sha[1].clone(),
-        manifest,
-        warnings,
-    )?;
+    let (spool, sleeve) = parts_in_frame(paths, [c.spool, c.sleeve], sha, manifest, warnings)?;
     let report = FrameReport {
         used: "fitted",
         fitted: Some(c.frame),
@@ -427,8 +515,9 @@ pub fn angles(step_deg: f64, range_deg: f64) -> std::result::Result<Vec<f64>, St
 /// band. With `axis = "fit"`, the frame is fitted from the parts (`scan::fit_valve_frame`),
 /// the interfaces are snapped onto the fitted cylinders in memory, openings made ambiguous by
 /// a defect are an error, and the sense of the axis is the one that puts a sleeve opening in
-/// every port band; when both senses do (symmetric bands), both tables are computed and must
-/// agree (a mirror-symmetric valve), else the manifest must declare the axis. In both cases
+/// every port band; when both senses do (symmetric bands), both tables are computed (the
+/// second from the first's outlines seen from the other end of the axis) and must agree (a
+/// mirror-symmetric valve), else the manifest must declare the axis. In both cases
 /// the slice depth is the manifest's or the fitted noise band, whichever is larger.
 pub fn flow_table(
     spool_path: &Path,
@@ -437,42 +526,70 @@ pub fn flow_table(
     opts: &SweepOptions,
 ) -> Result<FlowTable> {
     let phase = profiler();
-    let inputs = read_inputs(spool_path, sleeve_path, manifest_path, opts, &phase)?;
-    let sensed = |candidate| {
+    let mut inputs = read_inputs(spool_path, sleeve_path, manifest_path, opts, &phase)?;
+    // The meshes as read leave `inputs` once placed: neither copy is kept longer than needed.
+    let take_raw = |i: &mut Inputs| {
+        (
+            std::mem::take(&mut i.spool_raw),
+            std::mem::take(&mut i.sleeve_raw),
+        )
+    };
+    let sensed = |inputs: &Inputs, placed| {
         flow_table_sensed(
-            &inputs,
+            inputs,
             spool_path,
             sleeve_path,
             manifest_path,
             opts,
-            candidate,
+            placed,
             &phase,
         )
     };
     let frame = match inputs.fit {
         Some(f) if inputs.manifest.fit_axis => f,
-        _ => return sensed(None),
+        _ => {
+            let (s, b) = take_raw(&mut inputs);
+            return sensed(&inputs, Placed::Declared(s, b)).map(|t| t.0);
+        }
     };
-    let [first, second] = sense_candidates(
+    let depth = slice_depth(&inputs);
+    let (first, second) = sense_candidates(
         &frame,
         [spool_path, sleeve_path],
         [&inputs.spool_raw, &inputs.sleeve_raw],
         &inputs.manifest,
-        slice_depth(&inputs),
+        depth,
         opts.simplify_tol,
     )?;
-    phase("both axis senses: snapped, ambiguity checks, sleeve sliced");
-    if first.rank() != second.rank() {
-        let best = if second.rank() > first.rank() {
-            second
-        } else {
-            first
+    phase("first axis sense: snapped, ambiguity checks, sleeve sliced");
+    if first.rank() != second.rank {
+        if first.rank() > second.rank {
+            drop(take_raw(&mut inputs));
+            return sensed(&inputs, Placed::Fitted(Box::new(first), None)).map(|t| t.0);
+        }
+        drop(first);
+        let (s, b, ns, nb) = {
+            let (s, b) = take_raw(&mut inputs);
+            scan::snapped_pair_in_frame(&second.frame, &s, &b)
         };
-        return sensed(Some(best));
+        let c = sliced_candidate(
+            &second.frame,
+            s,
+            b,
+            (ns, nb),
+            &inputs.manifest,
+            depth,
+            opts.simplify_tol,
+            sleeve_path,
+        )?;
+        phase("second axis sense: snapped, sleeve sliced");
+        return sensed(&inputs, Placed::Fitted(Box::new(c), None)).map(|t| t.0);
     }
-    // Both senses put the sleeve's openings into the bands: both tables, which must agree.
-    let a = sensed(Some(first))?;
-    let b = sensed(Some(second))?;
+    // Both senses put the sleeve's openings into the bands: both tables, which must agree;
+    // the second from the first's outlines mirrored.
+    drop(take_raw(&mut inputs));
+    let (a, b) = sensed(&inputs, Placed::Fitted(Box::new(first), Some(second.shift)))?;
+    let b = b.expect("a mirror was asked for");
     match tables_differ(&a, &b) {
         None => {
             let mut a = a;
@@ -639,12 +756,11 @@ fn flow_table_sensed(
     sleeve_path: &Path,
     manifest_path: &Path,
     opts: &SweepOptions,
-    candidate: Option<SenseCandidate>,
+    placed: Placed,
     phase: &dyn Fn(&str),
-) -> Result<FlowTable> {
+) -> Result<(FlowTable, Option<FlowTable>)> {
     let manifest = &inputs.manifest;
     let angle_list = inputs.angle_list.clone();
-    let (spool_raw, sleeve_raw) = (&inputs.spool_raw, &inputs.sleeve_raw);
     let (spool_sha, sleeve_sha) = (inputs.spool_sha.clone(), inputs.sleeve_sha.clone());
     let mut warnings = inputs.warnings.clone();
     let r_i = manifest.interface_radius;
@@ -657,10 +773,12 @@ fn flow_table_sensed(
         sigma_bore: f.sleeve.sigma * unit,
     });
     let depth = slice_depth(inputs);
-    let (spool, sleeve, frame_report, sleeve_sliced) = match candidate {
-        Some(c) => {
+    let mut mirror = None;
+    let (spool, sleeve, frame_report, sleeve_sliced) = match placed {
+        Placed::Fitted(c, m) => {
+            mirror = m;
             let (spool, sleeve, sliced, report) = fitted_pair(
-                c,
+                *c,
                 [spool_path, sleeve_path],
                 [spool_sha, sleeve_sha],
                 manifest,
@@ -669,25 +787,18 @@ fn flow_table_sensed(
             )?;
             (spool, sleeve, report, Some(sliced))
         }
-        None => {
+        Placed::Declared(mut spool_mesh, mut sleeve_mesh) => {
             let to_frame = manifest.to_valve_frame();
-            let mut parts = Vec::new();
-            for (mut mesh, sha, path, role) in [
-                (spool_raw.clone(), spool_sha, spool_path, Role::Spool),
-                (sleeve_raw.clone(), sleeve_sha, sleeve_path, Role::Sleeve),
-            ] {
+            for mesh in [&mut spool_mesh, &mut sleeve_mesh] {
                 mesh.vertices.par_iter_mut().for_each(|v| *v = to_frame(*v));
-                parts.push(Part::in_frame(
-                    path,
-                    role,
-                    mesh,
-                    sha,
-                    manifest,
-                    &mut warnings,
-                )?);
             }
-            let sleeve = parts.pop().expect("two parts");
-            let spool = parts.pop().expect("two parts");
+            let (spool, sleeve) = parts_in_frame(
+                [spool_path, sleeve_path],
+                [spool_mesh, sleeve_mesh],
+                [spool_sha, sleeve_sha],
+                manifest,
+                &mut warnings,
+            )?;
             let report = FrameReport {
                 used: "manifest",
                 fitted: fit,
@@ -718,7 +829,7 @@ fn flow_table_sensed(
     let ((sleeve_ops, sleeve_around), (spool_ops, spool_around)) = (sl?, sp?);
     // A scan's rims are ragged by its in-plane noise (snapping removed the radial part): in
     // the fitted frame every outline is replaced by its least-squares lines and arcs.
-    let (sleeve_ops, spool_ops, mut frame_report) = match (manifest.fit_axis, fitted) {
+    let (sleeve_ops, spool_ops, frame_report) = match (manifest.fit_axis, fitted) {
         (true, Some(f)) => {
             let ((b_ops, bp, bw, bo, bs, br, bc), (s_ops, sp, sw, so, ss, sr, sc)) = rayon::join(
                 || denoise_openings(sleeve_ops, f.sigma_bore, opts.simplify_tol),
@@ -751,6 +862,70 @@ fn flow_table_sensed(
             let _ = role;
         }
     }
+    let tank = reaches_bore(&spool.mesh, &spool_ops, s_spool, r_i);
+    let ctx = Tabulate {
+        manifest,
+        angle_list: &angle_list,
+        paths: [spool_path, sleeve_path, manifest_path],
+        slice_radii: (s_sleeve, s_spool),
+        triangles: (spool.mesh.triangle_count(), sleeve.mesh.triangle_count()),
+        sha: [spool.sha256.clone(), sleeve.sha256.clone()],
+    };
+    // The other sense of a tie: the same outlines seen from the other end of the axis.
+    let other = mirror.map(|shift| {
+        let flip = |ops: &[super::openings::Opening]| -> Vec<super::openings::Opening> {
+            ops.iter().map(|o| mirror_opening(o, r_i, shift)).collect()
+        };
+        (
+            flip(&sleeve_ops),
+            flip(&spool_ops),
+            tank.clone(),
+            frame_report.clone(),
+        )
+    });
+    let table = tabulate(
+        &ctx,
+        sleeve_ops,
+        spool_ops,
+        tank,
+        warnings,
+        frame_report,
+        phase,
+    )?;
+    let other = match other {
+        Some((b, s, t, r)) => Some(tabulate(&ctx, b, s, t, Vec::new(), r, &|_| {})?),
+        None => None,
+    };
+    Ok((table, other))
+}
+
+/// What the tabulation of one set of openings shares with the other sense's.
+struct Tabulate<'a> {
+    manifest: &'a Manifest,
+    angle_list: &'a [f64],
+    /// Spool, sleeve and manifest files.
+    paths: [&'a Path; 3],
+    /// Slice radii of the sleeve and the spool, metres.
+    slice_radii: (f64, f64),
+    triangles: (usize, usize),
+    sha: [String; 2],
+}
+
+/// Sleeve openings to ports by band, spool openings to grooves or tank, the angular zero,
+/// the sweep and the table's columns.
+fn tabulate(
+    ctx: &Tabulate,
+    sleeve_ops: Vec<super::openings::Opening>,
+    spool_ops: Vec<super::openings::Opening>,
+    tank: Vec<bool>,
+    mut warnings: Vec<String>,
+    mut frame_report: FrameReport,
+    phase: &dyn Fn(&str),
+) -> Result<FlowTable> {
+    let manifest = ctx.manifest;
+    let [spool_path, sleeve_path, manifest_path] = ctx.paths;
+    let (s_sleeve, s_spool) = ctx.slice_radii;
+    let r_i = manifest.interface_radius;
     // Sleeve openings to ports by axial band.
     let bands = &manifest.ports;
     let names = manifest.port_names();
@@ -797,7 +972,6 @@ fn flow_table_sensed(
     for s in &sleeve_open {
         per_port[s.port] += 1;
     }
-    let tank = reaches_bore(&spool.mesh, &spool_ops, s_spool, r_i);
     let spool_open: Vec<SpoolOpening> = spool_ops
         .into_iter()
         .zip(tank)
@@ -824,7 +998,11 @@ fn flow_table_sensed(
             s
         }
     };
-    let radians: Vec<f64> = angle_list.iter().map(|a| a.to_radians() + shift).collect();
+    let radians: Vec<f64> = ctx
+        .angle_list
+        .iter()
+        .map(|a| a.to_radians() + shift)
+        .collect();
     let n = names.len();
     let sweep = sweep(&radians, r_i, &spool_open, &sleeve_open, n);
     phase("sweep");
@@ -885,15 +1063,15 @@ fn flow_table_sensed(
         spool_tank_openings: spool_open.iter().filter(|o| o.to_tank).count(),
         sleeve_slice_radius_mm: s_sleeve * 1e3,
         spool_slice_radius_mm: s_spool * 1e3,
-        triangles: (spool.mesh.triangle_count(), sleeve.mesh.triangle_count()),
+        triangles: ctx.triangles,
     };
     Ok(FlowTable {
-        angles_deg: angle_list,
+        angles_deg: ctx.angle_list.to_vec(),
         connections: keys.iter().map(|&(a, b)| name(a, b)).collect(),
         rows,
         warnings,
         summary,
-        mesh_sha256: [spool.sha256.clone(), sleeve.sha256.clone()],
+        mesh_sha256: ctx.sha.clone(),
         frame: frame_report,
     })
 }
@@ -1005,5 +1183,69 @@ mod tests {
         assert_eq!(a[300], 0.0);
         assert!((a[600] - 15.0).abs() < 1e-12);
         assert!(angles(0.07, 15.0).is_err());
+    }
+
+    /// The reference valve with `axis = "fit"` ties the two senses (symmetric bands): the
+    /// second sense's table, from the first's outlines mirrored, agrees with the first; with
+    /// the spool turned 1° off its neutral position the two senses see it turned opposite
+    /// ways, and the mismatch is the error that asks for a declared axis.
+    #[test]
+    fn a_tie_of_the_axis_senses_compares_the_mirrored_table() {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../meshes/reference_valve.toml");
+        let params = super::super::ValveParams::read(&p).unwrap();
+        let v =
+            super::super::reference_valve(&params, &super::super::SynthOptions::default()).unwrap();
+        let mut m = v.manifest.clone();
+        m.fit_axis = true;
+        let dir = tempfile::tempdir().unwrap();
+        let run = |spool: &Mesh| {
+            let paths = [
+                dir.path().join("spool.stl"),
+                dir.path().join("sleeve.stl"),
+                dir.path().join("valve.manifest.toml"),
+            ];
+            crate::mesh::write_stl(&paths[0], spool).unwrap();
+            crate::mesh::write_stl(&paths[1], &v.sleeve).unwrap();
+            std::fs::write(&paths[2], m.to_toml()).unwrap();
+            flow_table(&paths[0], &paths[1], &paths[2], &SweepOptions::default())
+        };
+        let t = run(&v.spool).expect("the reference valve is mirror-symmetric");
+        assert!(
+            t.frame.axis_sign.starts_with("either sense"),
+            "{}",
+            t.frame.axis_sign
+        );
+        let mut turned = v.spool.clone();
+        let (c, s) = (1f64.to_radians().cos(), 1f64.to_radians().sin());
+        turned.transform(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]);
+        let e = run(&turned).expect_err("a turned spool is not mirror-symmetric");
+        assert!(e.to_string().contains("different tables"), "{e}");
+    }
+
+    #[test]
+    fn the_other_sense_sees_an_outline_mirrored_in_angle_and_axial_position() {
+        let r = 0.010;
+        // A 1 mm square at x 1..2 mm, z 3..4 mm; the other frame's origin is 10 mm along.
+        let sq = vec![[1e-3, 3e-3], [2e-3, 3e-3], [2e-3, 4e-3], [1e-3, 4e-3]];
+        let o = super::super::openings::Opening::new(sq.clone());
+        let m = mirror_opening(&o, r, 10e-3);
+        let tau_r = std::f64::consts::TAU * r;
+        let want = [tau_r - 2e-3, 6e-3, tau_r - 1e-3, 7e-3];
+        for k in 0..4 {
+            assert!(
+                (m.bbox[k] - want[k]).abs() < 1e-15,
+                "{:?} vs {want:?}",
+                m.bbox
+            );
+        }
+        assert!((m.area - o.area).abs() < 1e-18 && (m.perimeter - o.perimeter).abs() < 1e-15);
+        // Half a turn keeps the outline counter-clockwise: no reversal by Opening::new.
+        assert_eq!(m.polygon[0], [tau_r - 1e-3, 7e-3]);
+        // Twice is the identity.
+        let back = mirror_opening(&m, r, 10e-3);
+        for (p, q) in back.polygon.iter().zip(&sq) {
+            assert!((p[0] - q[0]).abs() < 1e-15 && (p[1] - q[1]).abs() < 1e-15);
+        }
     }
 }

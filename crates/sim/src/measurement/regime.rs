@@ -56,13 +56,18 @@ impl Phase {
     }
 }
 
-/// Plateau speed (rad/s): the 95th percentile of |ω|.
+/// Plateau speed (rad/s): the median |ω| of the samples moving at ≥ half the 95th percentile.
 pub fn plateau_speed(command: &[(f64, f64)]) -> f64 {
     let mut w: Vec<f64> = command.iter().map(|c| c.1.abs()).collect();
     w.sort_by(f64::total_cmp);
-    w.get(((w.len() as f64 * 0.95) as usize).min(w.len().saturating_sub(1)))
+    let high = w
+        .get(((w.len() as f64 * 0.95) as usize).min(w.len().saturating_sub(1)))
         .copied()
-        .unwrap_or(0.0)
+        .unwrap_or(0.0);
+    // the median of the moving samples: a measured motion overshoots its plateau after each
+    // start (a rig motor's position loop), which the 95th percentile alone would report
+    let moving: Vec<f64> = w.into_iter().filter(|v| *v >= 0.5 * high).collect();
+    moving.get(moving.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// Direction and phase of each sample of a smoothed command (angle rad, speed rad/s).

@@ -6,11 +6,11 @@ use std::collections::BTreeMap;
 use crate::error::SimError;
 use crate::measurement::campaign::{Run, Summary};
 use crate::measurement::channel::Channel;
-use crate::measurement::command::{Smoothing, command};
+use crate::measurement::command::{Smoothing, command, low_pass};
 use crate::model::Model;
 use crate::rig::{Case, Rig};
 use crate::solver::{SolverStats, integrate};
-use crate::system::{RigLoad, System, idx};
+use crate::system::{ColumnDrive, RigLoad, System, idx};
 
 /// The model's values for a time series.
 #[derive(Debug, Clone)]
@@ -59,7 +59,10 @@ pub fn run_system(
         relief_l: valve(run.relief),
         relief_r: valve(run.relief),
     };
-    let system = System::new(with_supply(model, run.supply_flow), load, profile)?;
+    let mut system = System::new(with_supply(model, run.supply_flow), load, profile)?;
+    // the measured angle is the column's angle: the model is driven by it kinematically and
+    // its torque is what the rig motor must apply (no model actuator chasing the measurement)
+    system.drive = ColumnDrive::Prescribed;
     Ok((system, smoothed))
 }
 
@@ -72,7 +75,9 @@ pub fn simulate_run(
 ) -> Result<SimulatedRun, SimError> {
     let (system, smoothed) = run_system(rig, model, run)?;
     let t0 = run.data.time[0];
-    let times: Vec<f64> = samples.iter().map(|&k| run.data.time[k] - t0).collect();
+    let last = samples.last().copied().unwrap_or(0);
+    // every sample up to the last asked for: the torque is low-passed over all of them
+    let times: Vec<f64> = run.data.time[..=last].iter().map(|t| t - t0).collect();
     let mut x0 = system.initial_state();
     x0[idx::COLUMN_ANGLE] = smoothed[0].0;
     x0[idx::SLEEVE_ANGLE] = smoothed[0].0;
@@ -81,19 +86,31 @@ pub fn simulate_run(
     let t_end = *times.last().unwrap_or(&0.0);
     let (states, stats) = integrate(&system, &x0, &[t_end], &times, &rig.solver)?;
     let outputs = run.data.outputs();
-    let mut channels: BTreeMap<Channel, Vec<f64>> = outputs
+    let mut dense: BTreeMap<Channel, Vec<f64>> = outputs
         .iter()
         .map(|c| (*c, Vec::with_capacity(times.len())))
         .collect();
     for (t, x) in times.iter().zip(&states) {
         let d = system.diagnostics(x, *t);
         for c in &outputs {
-            channels
-                .get_mut(c)
-                .unwrap()
-                .push(c.simulated(&system, x, &d));
+            dense.get_mut(c).unwrap().push(c.simulated(&system, x, &d));
         }
     }
+    // The driver torque of a prescribed motion holds every fast spool-torque transient (orbit
+    // commutation), because the column is taken to follow the smoothed angle exactly. The real
+    // column moves under them (its inertia against the rig motor's finite stiffness) by far
+    // less than the encoder's noise, so the measured torque does not show them and the motion
+    // that would cancel them is not known above the smoother's cut-off. The model's torque is
+    // therefore compared in the band the motion is known in: low-passed by the same smoother.
+    // (Measured on the true model's own data: torque RMS 3.3× the noise unfiltered, 1.73×
+    // filtered at the angle's 35 Hz, 1.9× at 25 or 50 Hz, 2.2× at 70 Hz.)
+    if let Some(tq) = dense.get_mut(&Channel::SwTorque) {
+        *tq = low_pass(&times, tq, Smoothing::default());
+    }
+    let channels: BTreeMap<Channel, Vec<f64>> = dense
+        .into_iter()
+        .map(|(c, v)| (c, samples.iter().map(|&k| v[k]).collect()))
+        .collect();
     Ok(SimulatedRun {
         samples: samples.to_vec(),
         channels,

@@ -1,7 +1,7 @@
 //! Synthetic campaigns: the rig runs of a [`Spec`] (by default the paper's Table 1
 //! conditions) simulated by a "true" model with hidden effects, sampled at a fixed rate with
-//! Gaussian measurement noise on every channel (the angle channel is the wheel set point the
-//! rig follows, see [`generate`]), written as a campaign the tools read like a
+//! Gaussian measurement noise on every channel (the angle too: it is the column angle the
+//! rig motor, the truth's PID, actually reaches), written as a campaign the tools read like a
 //! measured one. Effect magnitudes are drawn from a seed so a test need not know them.
 
 use std::f64::consts::TAU;
@@ -221,14 +221,10 @@ pub fn generate(
                 let d = system.diagnostics(x, *t);
                 let angle = Channel::SwAngle.simulated(&system, x, &d);
                 for c in &all {
-                    // the angle channel is the rig servo's set point: the model's PID stands in
-                    // for the servo, so what it is told to follow is what drives it (its
-                    // tracking lag, up to ≈0.5° in a blend, is not part of the comparison)
-                    let mut v = if *c == Channel::SwAngle {
-                        system.profile.command(*t).0.to_degrees()
-                    } else {
-                        c.simulated(&system, x, &d)
-                    };
+                    // every channel is what the rig's sensors would read, the angle included:
+                    // the truth's PID stands in for the rig motor, and its tracking lag is
+                    // part of the motion the model is then driven by
+                    let mut v = c.simulated(&system, x, &d);
                     if let Some(f) = perturb {
                         v = f(*t, angle, *c, v);
                     }

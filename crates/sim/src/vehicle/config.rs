@@ -40,6 +40,16 @@ struct RawTractor {
     linkage: RawLinkage,
     vehicle: RawVehicle,
     kingpin_friction: RawFriction,
+    line_relief: Option<RawLineRelief>,
+}
+
+/// Cylinder-line relief (shock) valves L→T and R→T; the section absent: none.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLineRelief {
+    cracking: Q,
+    gain: Q,
+    width: Q,
 }
 
 #[derive(Debug, Deserialize)]
@@ -587,7 +597,40 @@ impl TractorConfig {
                 10.0,
             )?,
         };
+        // Shock valves: cracking default 230 bar, 40 bar above the pump's default cut-off so
+        // that steering against the cut-off never opens them; gain 4 L/min/bar (the rig's
+        // relief: 20 L/min at 5 bar override); smoothing 0.2 bar.
+        let line_relief = match &raw.line_relief {
+            None => None,
+            Some(lr) => Some(crate::components::pressure_valve::PressureValve {
+                cracking: r.std(
+                    &lr.cracking,
+                    "230 bar",
+                    Kind::Pressure,
+                    "line_relief.cracking",
+                    10e5,
+                    500e5,
+                )?,
+                gain: r.std(
+                    &lr.gain,
+                    "4 L/min/bar",
+                    Kind::FlowGain,
+                    "line_relief.gain",
+                    1e-12,
+                    1e-6,
+                )?,
+                width: r.std(
+                    &lr.width,
+                    "0.2 bar",
+                    Kind::Pressure,
+                    "line_relief.width",
+                    1e2,
+                    10e5,
+                )?,
+            }),
+        };
         let load = TractorLoad {
+            line_relief,
             cylinder,
             linkage,
             vehicle,

@@ -93,6 +93,11 @@ pub struct TractorLoad {
     pub orifice: Orifice,
     /// Oil (from the steering-unit model).
     pub fluid: Fluid,
+    /// Cylinder-line relief (shock) valves, one from L and one from R to tank, alike
+    /// (`[line_relief]` of the tractor file; None: no line relief). Q = G·sp(p_line − p_T −
+    /// p_crack) ([`crate::components::pressure_valve`]), added to the L, R and tank node flows
+    /// in `System::rhs`, its Δp·Q counted with the orifice losses.
+    pub line_relief: Option<crate::components::pressure_valve::PressureValve>,
 }
 
 /// Pressures at the system's nodes that the load connects to (gauge, Pa), and any extra
@@ -452,6 +457,12 @@ pub(crate) mod tests {
                 air_fraction: 0.0,
                 polytropic: 1.4,
             },
+            // tractor.toml [line_relief]: 230 bar, 4 L/min/bar, 0.2 bar
+            line_relief: Some(crate::components::pressure_valve::PressureValve {
+                cracking: 230e5,
+                gain: 4e-3 / 60.0 / 1e5,
+                width: 0.2e5,
+            }),
         }
     }
 
