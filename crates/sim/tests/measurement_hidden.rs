@@ -158,7 +158,7 @@ fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 03:34 UTC with the prescribed column drive (on the LS-LG candidate valve, not shipped: baseline.toml sha256 c059d00f, rotary_valve.csv 91312557; release, 2-core machine at load 8): 97 s (diagnose 59 s, fit 36 s); seed 20261213 draws compliance: named alone (medium: chi2/n 7.6 left), no second cause; fit cuts torque RMS 0.3150 -> 0.0193 N·m (16.3×) but that is 1.93× the 0.01 noise (limit 1.5×): the true model itself scores 0.0185 (1.85×) on this data, see the_true_model_on_its_own_data_is_at_noise_level"]
+#[ignore = "fails, measured 2026-12-14 04:05 UTC on the shipped baseline.toml (f0236d6e) and rotary_valve.csv (214b8d87), idle machine: 21 s (diagnose 15 s, fit 6 s); seed 20261213 draws compliance: named alone (medium, 99 % explained, chi2/n 151 left, no second cause), fit cuts torque RMS 0.3167 -> 0.0339 N·m (9.3×, meets the 5×) but 3.4× the 0.01 noise (limit 1.5×), against a true-model floor of 2.06× (the_true_model_on_its_own_data_is_at_noise_level); on the LS-LG candidate valve (not shipped) 0.3150 -> 0.0193 N·m"]
 fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     let rig = rig();
     let lib = library();

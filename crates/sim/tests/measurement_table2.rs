@@ -37,7 +37,7 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 03:18 UTC on the full-revolution rig (on the LS-LG candidate valve, not shipped: baseline.toml sha256 c059d00f, rotary_valve.csv 91312557; release, 2-core machine at load 7): 292 s (diagnose 250 s, fit 40 s); baseline misses the split (CW -20.1..-12.8 %, CCW +17.8..+31.8 %), diagnose names spring_asymmetry first (medium, 98.9 % explained, chi2/n 6.1 left); after the fit CW/CCW errors are -1.3/+1.0 % (1 rpm), -1.5/-0.7 % (10 rpm), +4.2/-0.6 % (20 rpm), -1.2/+0.3 % (50 rpm): 20 rpm CW misses 3 %, because the measured split there (0.411 N·m) is the smallest of the four (0.458-0.528) and the fitted model mean at 20 rpm is 2.2 % above the measured one; with the measured means only a split within 0.464-0.483 N·m and model means within about 0.5 % could pass all eight"]
+#[ignore = "fails and slow, measured 2026-12-14 04:05 UTC on the shipped baseline.toml (f0236d6e) and rotary_valve.csv (214b8d87), idle machine: 233 s (diagnose 219 s, fit 13 s); baseline misses the split (CW -19.7..-13.4 %, CCW +18.3..+33.7 %), diagnose names spring_asymmetry first (medium, 99 % explained, chi2/n 5.4 left); after the fit CW/CCW errors are -0.4/+3.2 % (1 rpm), -2.0/-1.4 % (10 rpm), +3.2/-2.3 % (20 rpm), -0.6/+0.7 % (50 rpm): 1 rpm CCW and 20 rpm CW miss 3 %; the measured split at 20 rpm (0.411 N·m) is the smallest of the four and neither an offset nor a stiffness ratio follows it (docs/measurement.md)"]
 fn table2_split_needs_spring_asymmetry_and_fits_within_3_percent() {
     assert!(common::real_tables(), "areas/ tables missing (README)");
     let c = Campaign::load(&common::repo().join("sim/campaigns/table2.toml")).unwrap();

@@ -10,8 +10,9 @@ use std::f64::consts::TAU;
 
 use hydrosteer_sim::rig::{Case, run_system};
 use hydrosteer_sim::solver::integrate;
-use hydrosteer_sim::system::{ColumnDrive, System, idx, tq};
+use hydrosteer_sim::system::{ColumnDrive, System, idx};
 use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
+use hydrosteer_sim::vehicle::run::energy_balance;
 
 const RPM: f64 = TAU / 60.0;
 
@@ -135,28 +136,16 @@ fn prescribed_tractor_sine_closes_the_energy_balance() {
                 window.1 += 1;
             }
         }
-        let x1 = xs.last().unwrap();
-        let e = sys.tractor_quadratures;
-        let g = |k: usize| x1[e + k];
-        let input = g(tq::PUMP_ENERGY) + g(tq::DRIVER_ENERGY);
-        let out = g(tq::ORIFICE_LOSS)
-            + g(tq::ORBIT_LOSS)
-            + g(tq::FRICTION_LOSS)
-            + g(tq::ELASTIC_WORK)
-            + g(tq::TYRE_WORK)
-            + g(tq::COMPRESSION_ENERGY)
-            + g(tq::TANK_ENERGY)
-            + sys.kinetic_energy(x1)
-            - sys.kinetic_energy(&x0);
-        let rel = (input - out) / input;
+        let balance = energy_balance(&sys, &x0, xs.last().unwrap());
+        let rel = balance.relative_error;
         println!(
             "{drive:?}: driver {:.3} J, pump {:.1} J, residual {rel:+.2e}, stroke mean {:.4} N·m",
-            g(tq::DRIVER_ENERGY),
-            g(tq::PUMP_ENERGY),
+            balance.driver_J,
+            balance.pump_J,
             window.0 / window.1 as f64
         );
         assert!(rel.abs() < 1e-2, "{drive:?}: energy residual {rel:e}");
-        assert!(g(tq::DRIVER_ENERGY) > 0.0);
+        assert!(balance.driver_J > 0.0);
         means.push(window.0 / window.1 as f64);
     }
     // Both runs are within 0.03 % of their rtol 1e-5 torque (RunOptions). The window holds

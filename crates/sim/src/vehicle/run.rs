@@ -514,7 +514,9 @@ fn volume_balance(system: &System, x0: &[f64], x1: &[f64]) -> VolumeBalance {
     }
 }
 
-fn energy_balance(system: &System, x0: &[f64], x1: &[f64]) -> EnergyBalance {
+/// Energy balance of a tractor run from its first to its last state: supply and driver work
+/// against losses, stored energy and work on the tyres (the quadratures of [`tq`]).
+pub fn energy_balance(system: &System, x0: &[f64], x1: &[f64]) -> EnergyBalance {
     let e = system.tractor_quadratures;
     let g = |k: usize| x1[e + k];
     let kinetic = system.kinetic_energy(x1) - system.kinetic_energy(x0);
