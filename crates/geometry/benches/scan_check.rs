@@ -6,6 +6,8 @@
 //!
 //! Run: `cargo bench -p hydrosteer-geometry --bench scan_check`.
 
+mod bench_common;
+use bench_common::cpu_seconds;
 use hydrosteer_geometry::mesh::{read_mesh, write_stl};
 use hydrosteer_geometry::scan::check::{Role, check_meshes};
 use hydrosteer_geometry::scan::grid_tube::valve_like_pair;
@@ -29,20 +31,6 @@ fn vm_hwm_mb() -> f64 {
             })
         })
         .map(|kb| kb / 1024.0)
-        .unwrap_or(f64::NAN)
-}
-
-/// CPU seconds used by the process so far (user + system), from /proc/self/stat: on a
-/// shared machine this is steadier than wall time.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let after = s.rsplit_once(')')?.1.to_string();
-            let f: Vec<&str> = after.split_whitespace().collect();
-            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
         .unwrap_or(f64::NAN)
 }
 

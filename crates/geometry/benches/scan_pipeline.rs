@@ -14,24 +14,16 @@
 //! `SCAN_BENCH_TRIANGLES=600000,1200000,2500000,5000000` it runs each size and prints how the
 //! cost grows with the triangle count.
 
+mod bench_common;
+#[path = "../tests/scan_common/mod.rs"]
+mod scan_common;
+use bench_common::cpu_seconds;
 use hydrosteer_geometry::mesh::{read_mesh, write_stl};
 use hydrosteer_geometry::scan::check::{Role, check_meshes};
-use hydrosteer_geometry::scan::{FrameHint, PunchedHole, RigidMotion, ScanLikeOptions, scan_like};
+use hydrosteer_geometry::scan::{FrameHint, ScanLikeOptions, scan_like};
 use hydrosteer_geometry::valve::{self, SweepOptions, SynthOptions, ValveParams};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let after = s.rsplit_once(')')?.1.to_string();
-            let f: Vec<&str> = after.split_whitespace().collect();
-            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
 
 fn vm_hwm_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -63,17 +55,8 @@ fn generate(dir: &Path, target: usize) {
         },
     )
     .expect("reference valve");
-    let holes = vec![
-        PunchedHole {
-            center: [0.0, 22.5, 3.0],
-            radius: 0.5,
-        },
-        PunchedHole {
-            center: [-22.5, 0.0, 55.0],
-            radius: 0.4,
-        },
-    ];
-    let motion = RigidMotion::random(31, 40.0);
+    let holes = scan_common::holes_away_from_openings();
+    let motion = scan_common::scan_motion();
     // Midpoint refinement to at least `target` triangles: the largest edge (from 8 mm down,
     // in steps of 7 %) that gets there.
     let edge_for = |m: &hydrosteer_geometry::Mesh| {
