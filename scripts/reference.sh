@@ -18,5 +18,5 @@ for size in 60 185; do
 done
 "$bin/steer" rig sim/rig/table1.toml --out "$out/rig"
 # the loop is also drawn normalised by the baseline's peak, as in the paper
-"$bin/steer" run sim/manoeuvres/sine_75deg_0p2hz.toml --out "$out/sine" --baseline-peak "1.225 N·m"
+"$bin/steer" run sim/manoeuvres/sine_75deg_0p2hz.toml --out "$out/sine" --baseline-peak "1.372 N·m"
 echo "tables in areas/, rig results in $out/rig/, the road manoeuvre in $out/sine/"

@@ -12,7 +12,6 @@ use hydrosteer_geometry::mesh::{read_mesh, write_stl};
 use hydrosteer_geometry::scan::check::{Role, check_meshes};
 use hydrosteer_geometry::scan::grid_tube::valve_like_pair;
 use hydrosteer_geometry::scan::health::topology;
-use hydrosteer_geometry::scan::scanlike::refine;
 use hydrosteer_geometry::scan::{
     FitHint, FrameHint, PunchedHole, RigidMotion, ScanLikeOptions, Surface, fit_cylinder,
     fit_valve_frame, scan_like,
@@ -41,21 +40,8 @@ fn main() {
         .unwrap_or(5_000_000);
     let (spool, sleeve) = valve_like_pair(1, 2);
     let (spool, sleeve) = (spool.mesh(), sleeve.mesh());
-    // Each part's edge length: the largest that gives at least `target` triangles. The
-    // count is a step function of the edge (each pass splits whole families of edges), so
-    // bisect.
-    let calibrate = |m: &hydrosteer_geometry::Mesh| {
-        let (mut lo, mut hi): (f64, f64) = (0.05, 0.4); // n(lo) >= target > n(hi)
-        for _ in 0..7 {
-            let mid = (lo * hi).sqrt();
-            if refine(m, mid).triangles.len() >= target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    };
+    // Each part's edge length for about `target` triangles (bench_common).
+    let calibrate = |m: &hydrosteer_geometry::Mesh| bench_common::max_edge_for(m, target);
     let (edge_s, edge_b) = (calibrate(&spool), calibrate(&sleeve));
     let t = Instant::now();
     let holes = vec![

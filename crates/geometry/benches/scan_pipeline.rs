@@ -1,8 +1,7 @@
-//! Benchmark of the whole pipeline on a scan-like reference valve of at least N triangles
-//! per part (default 5 million; `SCAN_BENCH_TRIANGLES=...`): the reference valve with every
-//! opening rim sampled every 0.05 mm, refined by midpoint splits to N triangles (edges of
-//! about 0.5 mm on 0.05 mm wide strips), σ = 20 µm noise, two
-//! small holes away from the openings and a random rigid motion, with a manifest that says
+//! Benchmark of the whole pipeline on a scan-like reference valve of about N triangles per
+//! part (default 5 million; `SCAN_BENCH_TRIANGLES=...`): the reference valve with every
+//! opening rim sampled every 0.05 mm, remeshed isotropic to about N triangles
+//! (`scan::remesh`), σ = 20 µm noise, two small holes away from the openings and a random rigid motion, with a manifest that says
 //! `axis = "fit"`. Times `valve::flow_table` (read, fit, snap, slice, outline fit, the
 //! 601-angle sweep of every connection) and `scan::check::check_meshes`.
 //!
@@ -40,7 +39,10 @@ fn cache_dir(target: usize) -> PathBuf {
     let base = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    base.join(format!("scan-bench/valve_{target}"))
+    base.join(format!(
+        "scan-bench/valve_{target}_{}",
+        bench_common::SCAN_GENERATOR
+    ))
 }
 
 fn generate(dir: &Path, target: usize) {
@@ -57,19 +59,8 @@ fn generate(dir: &Path, target: usize) {
     .expect("reference valve");
     let holes = scan_common::holes_away_from_openings();
     let motion = scan_common::scan_motion();
-    // Midpoint refinement to at least `target` triangles: the largest edge (from 8 mm down,
-    // in steps of 7 %) that gets there.
-    let edge_for = |m: &hydrosteer_geometry::Mesh| {
-        let mut e: f64 = 8.0;
-        while hydrosteer_geometry::scan::scanlike::refine(m, e)
-            .triangles
-            .len()
-            < target
-        {
-            e *= 0.93;
-        }
-        e
-    };
+    // The isotropic remesh's edge for about `target` triangles (bench_common).
+    let edge_for = |m: &hydrosteer_geometry::Mesh| bench_common::max_edge_for(m, target);
     let scan = |m: &hydrosteer_geometry::Mesh, seed| {
         let max_edge = edge_for(m);
         println!("max edge {max_edge:.3} mm");

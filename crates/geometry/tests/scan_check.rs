@@ -17,6 +17,12 @@ fn hint(m: &RigidMotion) -> FrameHint {
     }
 }
 
+/// The axial position a warning names ("…, z = 2.995 mm, …"), mm.
+fn warning_z(w: &str) -> Option<f64> {
+    let rest = w.split("z = ").nth(1)?;
+    rest.split(" mm").next()?.parse().ok()
+}
+
 #[test]
 fn scan_like_pair_with_a_land_hole_is_usable_and_the_hole_is_located() {
     let (spool, sleeve) = valve_like_pair(1, 1);
@@ -58,7 +64,8 @@ fn scan_like_pair_with_a_land_hole_is_usable_and_the_hole_is_located() {
         r.parts[0]
             .warnings
             .iter()
-            .any(|w| w.contains("hole in the mesh") && w.contains("z = 3.00")),
+            .any(|w| w.contains("hole in the mesh")
+                && warning_z(w).is_some_and(|z| (z - 3.0).abs() < 0.2)),
         "{:?}",
         r.parts[0].warnings
     );

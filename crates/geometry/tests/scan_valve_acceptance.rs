@@ -70,13 +70,13 @@ fn scan_like_reference_valve_is_fitted_and_its_openings_kept() {
     // Holes on the sleeve's outside and at the spool's bore end, away from every opening.
     let holes = scan_common::holes_away_from_openings();
     let motion = scan_common::scan_motion();
-    // The CAD meshes' long strips are kept (no refinement: midpoint refinement of slivers
-    // multiplies them); every vertex gets the noise.
+    // Dense isotropic triangles, as a scan has (scan_like's remesh, longest edge 0.4 mm:
+    // ≈0.5 M triangles per part); every vertex gets the noise.
     let scan = |mesh, seed| {
         let mut s = scan_like(
             mesh,
             &ScanLikeOptions {
-                max_edge: 1e3,
+                max_edge: 0.4,
                 noise_sigma: 0.020,
                 holes: holes.clone(),
                 seed,

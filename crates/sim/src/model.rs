@@ -14,6 +14,7 @@ use crate::components::cardan::Cardan;
 use crate::components::friction::Friction;
 use crate::components::hydraulic_volume::{Fluid, HydraulicVolume};
 use crate::components::leaf_spring::LeafSpring;
+use crate::components::orbit_mean::MeanOrbitMotor;
 use crate::components::orbit_motor::OrbitMotor;
 use crate::components::orifice::Orifice;
 use crate::components::pin_stop::PinStop;
@@ -131,6 +132,8 @@ struct RawOrbit {
     table: String,
     leakage: Quantity,
     behind_shift_valve: bool,
+    /// `"chambers"` (default) or `"mean-value"` ([`OrbitModel`]).
+    model: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -193,15 +196,70 @@ pub fn node_index(name: &str) -> Option<usize> {
     NODES.iter().position(|n| *n == name)
 }
 
+/// How an orbit set is modelled (`[orbit.<name>] model = "..."`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OrbitModel {
+    /// `"chambers"`: every chamber a pressure state with its commutation restrictors
+    /// ([`OrbitMotor`]); the reference, with the torque and flow ripple.
+    #[default]
+    Chambers,
+    /// `"mean-value"`: an ideal displacement machine with the equivalent across-port leakage
+    /// ([`MeanOrbitMotor`]), no chamber states; for manoeuvres, where the commutation
+    /// transients set the solver's step.
+    MeanValue,
+}
+
+impl OrbitModel {
+    /// The value as written in a model file.
+    pub fn name(self) -> &'static str {
+        match self {
+            OrbitModel::Chambers => "chambers",
+            OrbitModel::MeanValue => "mean-value",
+        }
+    }
+
+    /// Parse a model-file or command-line value.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text.trim() {
+            "chambers" => Ok(OrbitModel::Chambers),
+            "mean-value" => Ok(OrbitModel::MeanValue),
+            other => Err(format!(
+                "unknown orbit model \"{other}\": use \"chambers\" (default: a pressure state per \
+                 chamber, commutation and ripple) or \"mean-value\" (displacement and leakage, no \
+                 chamber states)"
+            )),
+        }
+    }
+}
+
 /// An orbit set of the model.
 #[derive(Debug, Clone)]
 pub struct OrbitSet {
     /// Name in the model file (e.g. `small`, `large`).
     pub name: String,
-    /// The motor.
+    /// The motor's chambers (the table and per-chamber leakage; the mean-value model is
+    /// derived from it).
     pub motor: OrbitMotor,
     /// Connected through the shift valve (galleries LG2/RG2) rather than directly to LG/RG.
     pub behind_shift_valve: bool,
+    /// Chamber or mean-value model (set it before [`crate::system::System::new`]: the state
+    /// layout follows it).
+    pub model: OrbitModel,
+}
+
+impl OrbitSet {
+    /// Number of chamber pressure states (0 for the mean-value model).
+    pub fn chambers(&self) -> usize {
+        match self.model {
+            OrbitModel::Chambers => self.motor.chambers(),
+            OrbitModel::MeanValue => 0,
+        }
+    }
+
+    /// The mean-value motor equivalent to [`OrbitSet::motor`].
+    pub fn mean_value(&self) -> MeanOrbitMotor {
+        MeanOrbitMotor::from_chambers(&self.motor)
+    }
 }
 
 /// A loaded, checked model in SI units.
@@ -451,6 +509,11 @@ impl Model {
             let p = table_path(f, &o.table);
             checked(&p)?;
             let table = OrbitTable::read(&p)?;
+            let model = match &o.model {
+                None => OrbitModel::Chambers,
+                Some(text) => OrbitModel::parse(text)
+                    .map_err(|m| SimError::value(f, &format!("orbit.{name}.model"), m))?,
+            };
             orbits.push(OrbitSet {
                 name: name.clone(),
                 motor: OrbitMotor {
@@ -465,6 +528,7 @@ impl Model {
                     )?,
                 },
                 behind_shift_valve: o.behind_shift_valve,
+                model,
             });
         }
         let sv = &raw.shift_valve;
@@ -646,6 +710,14 @@ impl Model {
             effects,
             warnings,
         })
+    }
+
+    /// Model every orbit set the same way (e.g. [`OrbitModel::MeanValue`] for a fast
+    /// manoeuvre); before [`crate::system::System::new`].
+    pub fn set_orbit_model(&mut self, model: OrbitModel) {
+        for o in &mut self.orbits {
+            o.model = model;
+        }
     }
 
     /// Total orbit displacement per revolution (m³), from the tables.

@@ -6,7 +6,9 @@
 //! shift valve between its galleries LG2/RG2); rig relief valves L→T and R→T; check valves
 //! T→L, T→R, T→P. Mechanics: wheel+column+spool inertia driven by the PID actuator; leaf spring,
 //! pin stop and spool–sleeve friction between spool and sleeve; sleeve inertia driven through
-//! the cardan by the orbit gear torque.
+//! the cardan by the orbit gear torque. An orbit set is either its chambers (a pressure state
+//! each, the default) or a mean-value displacement machine without states
+//! ([`crate::model::OrbitModel`]); both feed the same orbit quadratures.
 //!
 //! On the tractor ([`Load::Tractor`], docs/vehicle.md) the rig's flow source and reliefs are
 //! replaced by [`crate::vehicle::load::TractorLoad`]: LS pump and priority valve into P and LS,
@@ -17,10 +19,11 @@
 use num_dual::{Dual64, DualSVec64, DualStruct};
 
 use crate::components::hydraulic_volume::HydraulicVolume;
+use crate::components::orbit_mean::MeanOrbitMotor;
 use crate::components::pressure_valve::PressureValve;
 use crate::components::rotary_valve::RotaryValve;
 use crate::effects::{EffectInputs, EffectOutputs};
-use crate::model::{Model, NODES, TANK, node_index};
+use crate::model::{Model, NODES, OrbitModel, TANK, node_index};
 use crate::profile::Profile;
 use crate::real::{Real, c};
 use crate::vehicle::load::{
@@ -166,8 +169,15 @@ pub struct System {
     /// +1 or −1: table gear angle = sign × cardan gear angle, chosen so that the orbit driven
     /// by the valve side that opens P-LG turns the sleeve after the spool (negative feedback).
     pub gear_sign: f64,
-    /// First state index of each orbit set's chambers.
+    /// First state index of each orbit set's chambers (the next set's start for a set of
+    /// [`OrbitModel::MeanValue`], which has none).
     pub chamber_start: Vec<usize>,
+    /// Per orbit set: the mean-value motor if the set is modelled so
+    /// ([`crate::model::OrbitSet::model`]), else `None` (its chambers are states).
+    pub mean_orbits: Vec<Option<MeanOrbitMotor>>,
+    /// Per node ([`NODES`] order): the mean chamber volume of the mean-value orbit sets open
+    /// to it (m³), whose compliance adds to the node's; 0 with chamber models.
+    pub orbit_port_volume: [f64; TANK],
     /// Index of the quadrature ∫ net flow into tank (m³).
     pub q_tank: usize,
     /// Index of ∫ fluid stored by compression in the orbit chambers (m³).
@@ -230,7 +240,20 @@ impl System {
         let mut chamber_start = Vec::new();
         for o in &model.orbits {
             chamber_start.push(n);
-            n += o.motor.chambers();
+            n += o.chambers();
+        }
+        let mean_orbits: Vec<Option<MeanOrbitMotor>> = model
+            .orbits
+            .iter()
+            .map(|o| (o.model == OrbitModel::MeanValue).then(|| o.mean_value()))
+            .collect();
+        let mut orbit_port_volume = [0.0; TANK];
+        for (o, mv) in model.orbits.iter().zip(&mean_orbits) {
+            if let Some(mv) = mv {
+                let (i_in, i_out) = if o.behind_shift_valve { (6, 7) } else { (2, 3) };
+                orbit_port_volume[i_in] += mv.volume_in;
+                orbit_port_volume[i_out] += mv.volume_out;
+            }
         }
         let load_start = n;
         let extra = match &load {
@@ -248,6 +271,8 @@ impl System {
             drive: ColumnDrive::Pid,
             gear_sign,
             chamber_start,
+            mean_orbits,
+            orbit_port_volume,
             q_tank: n,
             q_chamber_compression: n + 1,
             q_orbit_out: n + 2,
@@ -438,7 +463,7 @@ impl System {
         .collect();
         names.extend(NODES.iter().map(|n| format!("p_{n}_Pa")));
         for o in &self.model.orbits {
-            names.extend((1..=o.motor.chambers()).map(|i| format!("p_{}_chamber{i}_Pa", o.name)));
+            names.extend((1..=o.chambers()).map(|i| format!("p_{}_chamber{i}_Pa", o.name)));
         }
         if self.tractor_setup().is_some() {
             names.extend(TractorLoad::state_names().iter().map(|s| s.to_string()));
@@ -592,23 +617,33 @@ impl System {
         let mut orbit_out = c::<T>(0.0);
         let mut volume_rate = c::<T>(0.0);
         let mut orbit_hydraulic_power = c::<T>(0.0);
-        for (set, &start) in m.orbits.iter().zip(&self.chamber_start) {
+        for ((set, &start), mean) in m
+            .orbits
+            .iter()
+            .zip(&self.chamber_start)
+            .zip(&self.mean_orbits)
+        {
             let (i_in, i_out) = if set.behind_shift_valve {
                 (n_lg2, n_rg2)
             } else {
                 (n_lg, n_rg)
             };
-            let nc = set.motor.chambers();
-            let r = set.motor.rates(
-                &m.orifice,
-                &m.fluid,
-                phi_tab,
-                w_tab,
-                &x[start..start + nc],
-                p[i_in],
-                p[i_out],
-                &mut dx[start..start + nc],
-            );
+            let r = match mean {
+                Some(mv) => mv.rates(w_tab, p[i_in], p[i_out]),
+                None => {
+                    let nc = set.motor.chambers();
+                    set.motor.rates(
+                        &m.orifice,
+                        &m.fluid,
+                        phi_tab,
+                        w_tab,
+                        &x[start..start + nc],
+                        p[i_in],
+                        p[i_out],
+                        &mut dx[start..start + nc],
+                    )
+                }
+            };
             q[i_in] -= r.from_in;
             q[i_out] += r.to_out;
             orbit_hydraulic_power += p[i_in] * r.from_in - p[i_out] * r.to_out;
@@ -648,8 +683,14 @@ impl System {
         );
         let Some(tr) = tractor else {
             for k in 0..TANK {
-                dx[idx::PRESSURES + k] =
-                    m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]) * fx.pressure_rate_scale[k];
+                dx[idx::PRESSURES + k] = if self.orbit_port_volume[k] > 0.0 {
+                    let (rate, c_ports) = self.with_orbit_ports(k, p[k], q[k]);
+                    let rate = rate * fx.pressure_rate_scale[k];
+                    compression += c_ports * rate;
+                    rate
+                } else {
+                    m.volumes[k].pressure_rate(&m.fluid, p[k], q[k]) * fx.pressure_rate_scale[k]
+                };
             }
             dx[self.q_tank] = q[TANK];
             dx[self.q_chamber_compression] = compression;
@@ -692,6 +733,10 @@ impl System {
                 node_pressure_rate(&m.fluid, &m.volumes[k], v, p[k], q[k])
             } else if k == n_ls {
                 ls_volume.pressure_rate(&m.fluid, p[k], q[k])
+            } else if self.orbit_port_volume[k] > 0.0 {
+                let (rate, c_ports) = self.with_orbit_ports(k, p[k], q[k]);
+                compression += c_ports * rate * fx.pressure_rate_scale[k];
+                rate
             } else {
                 m.volumes[k].pressure_rate(&m.fluid, p[k], q[k])
             };
@@ -723,6 +768,26 @@ impl System {
         dx[e + tq::CYLINDER_VOLUME] = fl.dvdt_l + fl.dvdt_r;
         dx[e + tq::CYLINDER_THROUGHPUT] = (fl.dvdt_l.abs() + fl.dvdt_r.abs()) * 0.5;
         t_drv
+    }
+
+    /// Pressure rate of node `k` whose compliance includes the mean-value orbit chambers open
+    /// to it ([`System::orbit_port_volume`]), for a net inflow `q`, and those chambers'
+    /// capacitance (m³/Pa; the flow they store is capacitance × dp/dt):
+    ///
+    /// ```text
+    /// dp/dt = q / (V_node/B_eff(p, wall) + V_ports/B_eff(p, rigid))
+    /// ```
+    #[inline]
+    fn with_orbit_ports<T: Real>(&self, k: usize, p: T, q: T) -> (T, T) {
+        let m = &self.model;
+        let c_node = m
+            .fluid
+            .effective_bulk_modulus(p, m.volumes[k].wall_modulus)
+            .recip()
+            * m.volumes[k].volume;
+        let c_ports =
+            m.fluid.effective_bulk_modulus(p, f64::INFINITY).recip() * self.orbit_port_volume[k];
+        (q / (c_node + c_ports), c_ports)
     }
 
     /// f(x, t) in f64.
@@ -781,18 +846,18 @@ impl System {
         }
         if self.tractor_setup().is_some() {
             // wheel angle 1e-2 rad (0.6°, 1/100 of the travel), its rate 0.1 rad/s, side slip
-            // 1e-3 rad, yaw rate 1e-2 rad/s, pump and priority fractions 1e-2, pump line 10 bar
-            // like the nodes; volumes 100 cm³, energies 100 J (they feed nothing). Scaling the
-            // pump fraction by its full stroke (1) instead saves a third of the sine's steps
-            // with peaks and loop area unchanged within 0.1 %, but it moves the loop's point
-            // symmetry over ±60° from 0.42 % (converged: rtol 1e-5 agrees within 1e-4) to
-            // 1.25 % of the peak, so it is not taken (docs/vehicle.md "Speed").
+            // 1e-3 rad, yaw rate 1e-2 rad/s, priority spool fraction 1e-2, the pump's
+            // displacement fraction by its full stroke (1: at 1e-2 it carried 1–2e-3 of
+            // numerical jitter and set the step; at 1 the sine takes 23 % fewer steps (chamber
+            // orbits; 55 % with mean-value orbits) with peaks and loop area within 0.01 % and
+            // the periodic loop's point symmetry 0.35 % against 0.44 %), pump line 10 bar like
+            // the nodes; volumes 100 cm³, energies 100 J (they feed nothing).
             let l = self.load_start;
             s[l + lidx::WHEEL_ANGLE] = 1e-2;
             s[l + lidx::WHEEL_RATE] = 0.1;
             s[l + lidx::SIDE_SLIP] = 1e-3;
             s[l + lidx::YAW_RATE] = 1e-2;
-            s[l + lidx::PUMP_FRACTION] = 1e-2;
+            s[l + lidx::PUMP_FRACTION] = 1.0;
             s[l + lidx::PRIORITY_SPOOL] = 1e-2;
             s[l + lidx::PUMP_LINE_PRESSURE] = 1e6;
             for k in 0..tq::N {

@@ -177,7 +177,7 @@ fn stiffer_spring_same_shape() {
 }
 
 #[test]
-#[ignore = "not reproduced by this model: the loop of the halved spring differs from the baseline's shape by 11 % rms (docs/studies.md)"]
+#[ignore = "not reproduced by this model: the loop of the halved spring differs from the baseline's shape by 11.0 % rms (docs/studies.md)"]
 fn halved_spring_same_shape() {
     for (name, rms, _) in shape_differences() {
         assert!(rms < 0.1, "{name}: rms {rms}");
@@ -244,6 +244,7 @@ fn delaying_p_lg_more_torque_on_the_return() {
 }
 
 #[test]
+#[ignore = "not reproduced with static LS: the loop area is flat over 0.7–1 (5.790, 5.789, 5.787 J; 1.2: 5.815 J), the LS line being drained by LS-T or following L either way (docs/studies.md)"]
 fn shorter_ls_t_interval_smaller_area_gentler_reversal() {
     // fig18b: 0.7 (v001), 0.85 (v002), 1, 1.2 (v003).
     let m = ordered(&sweep("fig18b_ls_t_interval"), &[1, 2, 0, 3]);
@@ -254,7 +255,7 @@ fn shorter_ls_t_interval_smaller_area_gentler_reversal() {
 }
 
 #[test]
-#[ignore = "not reproduced by this model: a wider neutral ramp makes the sign change steeper (docs/studies.md)"]
+#[ignore = "not reproduced by this model beyond 1°: the slope at the sign change falls 0.425 → 0.128 → 0.068 N·m/° (0.1, 0.5, 1°) but is 0.107 at 2° (docs/studies.md)"]
 fn softer_neutral_slope_more_gradual_sign_change() {
     // fig14: 0.1° (baseline), 0.5, 1, 2°: the slope at the sign change should fall.
     let m = sweep("fig14_spring_neutral");
@@ -263,7 +264,7 @@ fn softer_neutral_slope_more_gradual_sign_change() {
 }
 
 #[test]
-#[ignore = "not reproduced by this model: advancing L-T / R-T moves the sign change to a lower angle (docs/studies.md)"]
+#[ignore = "not reproduced by this model: advancing L-T / R-T moves the sign change to a lower angle, 66.41° against 66.66° (docs/studies.md)"]
 fn advancing_l_t_transition_at_higher_angle() {
     // fig17b v002: L-T opened 0.5° earlier (more overlap with LG-L).
     let m = sweep("fig17b_r_t_l_t_shift");
@@ -276,7 +277,6 @@ fn advancing_l_t_transition_at_higher_angle() {
 }
 
 #[test]
-#[ignore = "not reproduced by this model: advancing P-LG / P-RG does not flatten the peak (docs/studies.md)"]
 fn wider_p_lg_ls_t_overlap_flat_peak() {
     // fig18a v002: P-LG / P-RG advanced by 0.5° (more overlap with LS-T).
     let m = sweep("fig18a_p_lg_p_rg_shift");

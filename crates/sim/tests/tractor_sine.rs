@@ -78,13 +78,45 @@ fn sine_loop_has_the_papers_shape() {
     // torque rises quickly: a quarter second into each stroke it is at 80 % of its peak
     let rising = mean_between(&r, 2.55, 2.65).abs();
     assert!(rising > 0.8 * m.peak_negative.abs(), "{rising}");
-    // point symmetry, T_rising(θ) = −T_falling(−θ), on the last rising and falling branches
-    // over |θ| ≤ 60°. The spring (leaf_spring.csv), the valve table and the linkage (the lib's
-    // mirror test) are symmetric; what is left is the orbit commutation, whose phase differs
-    // between mirrored branches, and the differential cylinders, which take different oil per
-    // degree on the two sides of centre so that the wheels drift against the steering wheel by
-    // ≈0.2° per cycle. Away from the reversals the torque is flat in θ and that drift moves it
-    // by less than 1 % of the peak.
+    // the start-up transient (the sine starts from rest at 0° moving left) still shows in
+    // these two cycles: the sign changes come 6.9°, 9.4°, 8.2° and 8.9° after the reversals
+    // and converge; the mirrored reversals of the periodic state are the next test's
+    let travels: Vec<f64> = m
+        .reversals
+        .iter()
+        .map(|v| v.sign_change_travel.unwrap().to_degrees())
+        .collect();
+    let gap = |a: usize| (travels[a] - travels[a + 1]).abs();
+    assert!(gap(2) < gap(0), "sign-change travels {travels:?}");
+    // the two cycles repeat: the loop areas within 1 % of each other
+    assert_eq!(m.cycle_areas.len(), 2, "{:?}", m.cycle_areas);
+    assert!((m.cycle_areas[0] / m.cycle_areas[1] - 1.0).abs() < 0.01);
+    assert!(m.area_per_cycle > 0.0);
+}
+
+/// Point symmetry, T_rising(θ) = −T_falling(−θ), of the periodic loop: the same sine run for
+/// 30 s (six cycles), its last rising and falling branches. The sine starts from rest, and
+/// the wheels' offset against the steering wheel decays over the first cycles (at the zero
+/// crossings of the steering wheel the wheel angle is −0.43°, +0.02°, −0.24°, +0.13°, …,
+/// ±0.17°), so the 10 s run's second cycle still carries it (15 % of the peak at −60°, where
+/// the torque climbs steeply after the sign change). The spring (leaf_spring.csv), the valve
+/// table and the linkage (the lib's mirror test) are symmetric and the differential cylinders
+/// are arranged so that L and R take the same oil per degree; what is left is the orbit
+/// commutation, whose phase differs between mirrored branches. 1 % of the peak over
+/// |θ| ≤ 60° bounds it (measured 0.44 %); the mirrored reversals agree to 0.5° of travel
+/// (sign change) and 2 % (torque step).
+#[test]
+fn sine_periodic_loop_is_point_symmetric() {
+    let (root, _g) = tractor_common::tree();
+    let (model, tractor) = tractor_common::tractor(&root);
+    let mut man = hydrosteer_sim::vehicle::manoeuvre::Manoeuvre::load(
+        &root.join("sim/manoeuvres/sine_75deg_0p2hz.toml"),
+    )
+    .unwrap();
+    man.duration = 30.0;
+    let r = hydrosteer_sim::vehicle::run::run_manoeuvre(&model, &tractor, &man).unwrap();
+    let m = &r.metrics;
+    assert_eq!(m.reversals.len(), 12, "{:?}", m.reversals);
     let (t, th, tq) = (
         r.column("time_s").unwrap(),
         r.column("sw_angle_deg").unwrap(),
@@ -103,36 +135,26 @@ fn sine_loop_has_the_papers_shape() {
         let s = (x - p[i - 1].0) / (p[i].0 - p[i - 1].0);
         p[i - 1].1 + s * (p[i].1 - p[i - 1].1)
     };
-    let (r2, r3, r4) = (
-        m.reversals[1].time,
-        m.reversals[2].time,
-        m.reversals[3].time,
-    );
-    let (rising, falling) = (branch(r2, r3), branch(r3, r4));
+    let rev = |k: usize| m.reversals[k].time;
+    let (rising, falling) = (branch(rev(9), rev(10)), branch(rev(10), rev(11)));
     let peak = m.peak_positive.max(-m.peak_negative);
     let sym = (-60..=60)
         .map(|k| (at(&rising, k as f64) + at(&falling, -k as f64)).abs() / peak)
         .fold(0.0, f64::max);
-    println!("point symmetry over |θ| ≤ 60°: {sym:.4} of the peak");
+    println!("point symmetry of the sixth cycle over |θ| ≤ 60°: {sym:.4} of the peak");
     assert!(sym < 0.01, "point-symmetry error {sym}");
-    // and through the reversals the mirrored reversals agree: the sign changes within 0.5° of
-    // travel of one another (the drift above), the steps within 2 %
-    let travels: Vec<f64> = m
-        .reversals
+    let last = &m.reversals[8..];
+    let travels: Vec<f64> = last
         .iter()
         .map(|v| v.sign_change_travel.unwrap().to_degrees())
         .collect();
     let spread = travels.iter().cloned().fold(f64::MIN, f64::max)
         - travels.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread < 0.5, "sign-change travels {travels:?}");
-    let steps: Vec<f64> = m.reversals.iter().map(|v| v.torque_step.abs()).collect();
+    let steps: Vec<f64> = last.iter().map(|v| v.torque_step.abs()).collect();
     let s_max = steps.iter().cloned().fold(f64::MIN, f64::max);
     let s_min = steps.iter().cloned().fold(f64::MAX, f64::min);
     assert!(s_max / s_min - 1.0 < 0.02, "steps {steps:?}");
-    // the two cycles repeat: the loop areas within 1 % of each other
-    assert_eq!(m.cycle_areas.len(), 2, "{:?}", m.cycle_areas);
-    assert!((m.cycle_areas[0] / m.cycle_areas[1] - 1.0).abs() < 0.01);
-    assert!(m.area_per_cycle > 0.0);
 }
 
 #[test]

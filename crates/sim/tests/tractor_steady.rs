@@ -70,6 +70,9 @@ struct LockToLock {
     orbit_volume: f64,
     l_volume: f64,
     displacement: f64,
+    /// Lowest L pressure over the stroke and the tank's (bar).
+    min_p_l_bar: f64,
+    tank_bar: f64,
 }
 
 /// The lock-to-lock manoeuvre with `pilot_area` (m²) on the priority valve, read on the rising
@@ -118,6 +121,11 @@ fn lock_to_lock(pilot_area: f64) -> LockToLock {
         orbit_volume,
         l_volume,
         displacement,
+        min_p_l_bar: r.column("p_L_bar").unwrap()[a.0..=b.0 + 1]
+            .iter()
+            .cloned()
+            .fold(f64::MAX, f64::min),
+        tank_bar: model.tank.pressure * 1e-5,
     };
     println!(
         "pilot {:.2} mm²: {:.4} turns, swept volume / displacement {:.4} ({:+.2} %), lock report {:.3} turns; orbit {:.2} cm³/rev, {:.1} cm³ through the orbit, {:.1} cm³ into L",
@@ -135,7 +143,7 @@ fn lock_to_lock(pilot_area: f64) -> LockToLock {
 
 #[test]
 fn lock_to_lock_the_orbit_meters_its_displacement() {
-    // static LS (no pilot flow): every drop into L has been through the orbit sets
+    // the shipped tractor (static LS: no pilot flow)
     let r = lock_to_lock(0.0);
     assert!(
         (r.orbit_per_rev / r.displacement - 1.0).abs() < 0.01,
@@ -144,27 +152,45 @@ fn lock_to_lock_the_orbit_meters_its_displacement() {
     );
     // the chambers' volume change is the swept volume of the linkage between the two angles
     assert!((r.l_volume / (r.expected * r.displacement) - 1.0).abs() < 1e-3);
-    // and they take no more than the orbit delivered (the valve can only lose oil on the way)
-    assert!(r.l_volume <= r.orbit_volume);
+    // Oil beyond what the orbit metered can reach L only through L's anti-cavitation check
+    // (T → L), which opens only with L below tank: as the wheels self-centre off the right lock
+    // they run ahead of the metering (measured 913.8 cm³ through the orbit, 947.5 cm³ into L,
+    // L down to −0.76 bar).
+    println!(
+        "lowest p_L {:.2} bar, tank {:.2} bar",
+        r.min_p_l_bar, r.tank_bar
+    );
+    if r.l_volume > r.orbit_volume {
+        assert!(r.min_p_l_bar < r.tank_bar, "{} bar", r.min_p_l_bar);
+    }
 }
 
-/// The criterion: turns within 3 % of swept volume / displacement. It fails with the
-/// shipped valve table: at the metering angle (≈3.2–4°) LS-T is not yet shut when LS-L opens,
-/// so 4 % of the metered oil goes L → LS → T (static LS, +4.4 % turns); the shipped dynamic LS
-/// pilot adds oil past the orbit instead (−7 %). A valve that senses the metering gallery
-/// (LS-LG / LS-RG opening with P-LG / P-RG) was measured at −1.5 % dynamic and +5.2 % static
-/// (the shift valve's transition then sets the error) but not shipped: docs/vehicle.md. Run
-/// with `--ignored` to see the figures.
+/// The criterion on the shipped tractor: turns within 3 % of swept volume /
+/// displacement (measured −2.85 %: the 33.7 cm³ drawn through L's check valve while the
+/// wheels self-centre off the right lock).
 #[test]
-#[ignore = "fails with the shipped valve table (LS-T / LS-L overlap): docs/vehicle.md"]
 fn lock_to_lock_turns_match_swept_volume_over_displacement() {
-    for pilot in [0.0, 0.5e-6] {
-        let r = lock_to_lock(pilot);
-        assert!(
-            (r.turns / r.expected - 1.0).abs() < 0.03,
-            "pilot {pilot}: {} turns against {}",
-            r.turns,
-            r.expected
-        );
-    }
+    let r = lock_to_lock(0.0);
+    assert!(
+        (r.turns / r.expected - 1.0).abs() < 0.03,
+        "{} turns against {}",
+        r.turns,
+        r.expected
+    );
+}
+
+/// The same with a dynamic LS pilot (0.5 mm²): this unit senses the working line (LS-L /
+/// LS-R, as the paper's), so the pilot flow reaches the cylinders past the orbit and at the
+/// small openings LS sits near P (−4.85 % at 90 °/s; 180 °/s −11 %). A dynamic pilot needs a
+/// unit that senses the metering gallery (measured −1.5 %, not shipped): docs/vehicle.md.
+#[test]
+#[ignore = "dynamic LS pilot into a unit that senses the working line: −4.85 % (docs/vehicle.md)"]
+fn lock_to_lock_with_a_dynamic_pilot() {
+    let r = lock_to_lock(0.5e-6);
+    assert!(
+        (r.turns / r.expected - 1.0).abs() < 0.03,
+        "{} turns against {}",
+        r.turns,
+        r.expected
+    );
 }

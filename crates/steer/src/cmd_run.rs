@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hydrosteer_sim::model::Model;
+use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::study::freshness::ensure_tables_fresh_report;
 use hydrosteer_sim::units::{Kind, Quantity};
 use hydrosteer_sim::vehicle::config::TractorConfig;
@@ -34,6 +34,11 @@ pub struct Args {
     /// Peak torque of the baseline, e.g. "3.2 N·m": the loop is also drawn normalised by it.
     #[arg(long)]
     pub baseline_peak: Option<String>,
+    /// Model every orbit set as "chambers" (a pressure state per chamber: commutation and
+    /// ripple) or "mean-value" (displacement and leakage, no chamber states: several times
+    /// faster); default: each set's `model` key in the model file.
+    #[arg(long)]
+    pub orbit_model: Option<String>,
 }
 
 /// The tractor file to use (see the module doc).
@@ -79,6 +84,11 @@ pub fn run(args: Args) -> Result<(), String> {
         .as_deref()
         .map(baseline_peak)
         .transpose()?;
+    let orbit_model = args
+        .orbit_model
+        .as_deref()
+        .map(|t| OrbitModel::parse(t).map_err(|m| format!("--orbit-model: {m}")))
+        .transpose()?;
     let manoeuvre = Manoeuvre::load(&args.input).map_err(|e| e.to_string())?;
     let tractor_file = tractor_path(&args, &manoeuvre)?;
     let tractor = TractorConfig::load(&tractor_file).map_err(|e| e.to_string())?;
@@ -92,7 +102,10 @@ pub fn run(args: Args) -> Result<(), String> {
     for file in &fresh.regenerated {
         eprintln!("steer run: regenerated {}", tidy(file).display());
     }
-    let model = Model::load(&model_file).map_err(|e| e.to_string())?;
+    let mut model = Model::load(&model_file).map_err(|e| e.to_string())?;
+    if let Some(kind) = orbit_model {
+        model.set_orbit_model(kind);
+    }
     if args.out.is_file() {
         return Err(format!(
             "{}: --out must be a folder, and this is a file",

@@ -13,3 +13,20 @@ pub fn cpu_seconds() -> f64 {
         })
         .unwrap_or(f64::NAN)
 }
+
+/// Version of the scan-like generator (`scan::scanlike::dense`), part of the cache folder
+/// names: meshes cached by an older generator (midpoint refinement) are not reused.
+#[allow(dead_code)]
+pub const SCAN_GENERATOR: &str = "remesh1";
+
+/// The `max_edge` at which the scan-like density step gives about `target` triangles (a few
+/// % more) on `mesh`: the isotropic remesh's count goes as 1/max_edge², so one remesh at a
+/// coarse edge `e0` (a few ten thousand triangles) calibrates it.
+#[allow(dead_code)]
+pub fn max_edge_for(mesh: &hydrosteer_geometry::Mesh, target: usize) -> f64 {
+    let e0 = 1.0;
+    let n0 = hydrosteer_geometry::scan::scanlike::dense(mesh, e0)
+        .triangles
+        .len() as f64;
+    0.98 * e0 * (n0 / target as f64).sqrt()
+}

@@ -10,6 +10,7 @@
 //! * [`rim_fit`]: in-plane denoising of opening outlines by line and arc primitives.
 //! * [`health`]: the mesh-health report (size, unit, holes, non-manifold edges, duplicates,
 //!   degenerate triangles, self-intersections).
+//! * [`remesh`]: isotropic, feature-preserving remeshing (the density of the scan-like meshes).
 //! * [`scanlike`]: scan-like versions of clean meshes (density, noise, holes, rigid motion).
 //! * [`grid_tube`]: a valve-like tube on a (θ, z) grid with closed-form opening areas.
 //! * [`unrolled`]: SVG picture of the unrolled interface with the openings found.
@@ -21,6 +22,7 @@ pub mod grid_tube;
 pub mod health;
 pub mod interface_outline;
 pub mod prng;
+pub mod remesh;
 pub mod rim_fit;
 pub mod scanlike;
 pub mod unrolled;

@@ -1,14 +1,18 @@
-//! Scan-like versions of clean meshes: dense near-isotropic triangles, surface noise, small
+//! Scan-like versions of clean meshes: dense isotropic triangles, surface noise, small
 //! punched holes and a rigid motion, all deterministic from a seed.
 //!
 //! A laser scan differs from a CAD export in four ways that matter to the flow-area
 //! pipeline, and [`scan_like`] reproduces each on any [`Mesh`]:
 //!
-//! 1. **Density.** Every edge longer than `max_edge` is split at its midpoint, pass after
-//!    pass, each triangle being split into 2, 3 or 4 according to how many of its edges are
-//!    split (a conforming refinement: an edge's midpoint is shared by both of its triangles,
-//!    so a closed mesh stays closed). The surface itself is unchanged: the new vertices lie
-//!    on the old planar triangles.
+//! 1. **Density** ([`dense`]). A closed mesh with an edge longer than `max_edge` is remeshed
+//!    by [`remesh`]: target edge `h = 0.75·max_edge`, no edge longer
+//!    than `max_edge`, feature lines (dihedral > 30°) kept with all their vertices and
+//!    sampled at `max_edge/2`, every vertex on the original surface, triangles well shaped
+//!    (on the reference valve at 0.4 mm: 82–89 % with all angles ≥ 30° and about 92 % of
+//!    the edges within [0.5 h, 1.5 h], against 0.1 % and 66 % for midpoint refinement; the
+//!    walls of small holes keep facet-aligned strips, see docs/scan.md §5). A mesh that
+//!    already meets `max_edge` is kept as it is; one that is not a closed, oriented
+//!    2-manifold is refined by conforming midpoint splitting ([`refine`]) instead.
 //! 2. **Noise.** Each vertex moves along its area-weighted normal by `noise_sigma · g`, with
 //!    `g` a standard normal deviate: `noise_sigma` is the standard deviation of the normal
 //!    displacement (a scanner's "10–30 µm" read as 1σ).
@@ -18,6 +22,7 @@
 //!    translation of given length; apply the same one to the spool and the sleeve.
 
 use super::prng::SplitMix64;
+use super::remesh::{RemeshOptions, remesh};
 use super::vec3::{add, cross, dot, norm, normalize, scale, sub, triangle_cross};
 use crate::fast_hash::{FastMap, edge_key};
 use crate::mesh::Mesh;
@@ -34,7 +39,8 @@ pub struct PunchedHole {
 /// What [`scan_like`] does to a mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScanLikeOptions {
-    /// Longest edge after refinement, in the mesh's unit (e.g. 0.1 mm); must be > 0.
+    /// Longest edge of the dense mesh, in the mesh's unit (e.g. 0.1 mm; the remesh's target
+    /// edge is `0.75·max_edge`, see [`dense`]); must be > 0.
     pub max_edge: f64,
     /// Standard deviation of the vertex displacement along the normal, mesh unit (0 = none).
     pub noise_sigma: f64,
@@ -113,10 +119,10 @@ impl RigidMotion {
 }
 
 /// A scan-like copy of `mesh`; see the module documentation for what each option does.
-/// Returns the mesh unchanged in shape (only refined) when `noise_sigma` is 0 and there are
-/// no holes.
+/// With `noise_sigma` 0 and no holes the surface is kept: every vertex on it, the triangles
+/// within `max_edge / 200` of it (chords across facet creases).
 pub fn scan_like(mesh: &Mesh, options: &ScanLikeOptions) -> Mesh {
-    let mut m = refine(mesh, options.max_edge);
+    let mut m = dense(mesh, options.max_edge);
     if options.noise_sigma > 0.0 {
         let normals = vertex_normals(&m);
         let mut g = SplitMix64::new(options.seed);
@@ -129,6 +135,28 @@ pub fn scan_like(mesh: &Mesh, options: &ScanLikeOptions) -> Mesh {
         m = punch_holes(&m, &options.holes);
     }
     m
+}
+
+/// The density step: the isotropic remesh of [`remesh`] with target
+/// edge `0.75·max_edge`, or the mesh itself when no edge is longer than `max_edge` (a mesh
+/// that meets the bound is not coarsened), or midpoint refinement ([`refine`]) when the mesh
+/// is not a closed, oriented 2-manifold.
+pub fn dense(mesh: &Mesh, max_edge: f64) -> Mesh {
+    assert!(max_edge > 0.0, "max_edge must be positive");
+    let max2 = max_edge * max_edge;
+    let longest = mesh
+        .triangles
+        .iter()
+        .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .map(|(p, q)| {
+            let d = sub(mesh.vertices[p as usize], mesh.vertices[q as usize]);
+            dot(d, d)
+        })
+        .fold(0.0, f64::max);
+    if longest <= max2 {
+        return mesh.clone();
+    }
+    remesh(mesh, &RemeshOptions::new(max_edge)).unwrap_or_else(|_| refine(mesh, max_edge))
 }
 
 /// Split edges longer than `max_edge` until none is left (conforming; see the module doc).

@@ -4,6 +4,7 @@ pub mod cardan;
 pub mod friction;
 pub mod hydraulic_volume;
 pub mod leaf_spring;
+pub mod orbit_mean;
 pub mod orbit_motor;
 pub mod orifice;
 pub mod pin_stop;

@@ -284,7 +284,7 @@ impl TractorConfig {
             )?,
             pilot_area: r.std(
                 &v.pilot_area,
-                "0.5 mm²",
+                "0 mm²",
                 Kind::Area,
                 "priority_valve.pilot_area",
                 0.0,
