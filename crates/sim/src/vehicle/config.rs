@@ -773,6 +773,8 @@ mod tests {
         let mut expected = crate::vehicle::load::tests::tractor();
         expected.orifice = c.load.orifice;
         expected.fluid = c.load.fluid;
+        // the shipped tractor is static LS; the load tests keep a 0.5 mm² pilot to exercise it
+        expected.priority.pilot_area = 0.0;
         // Same numbers as the load tests use: every number of the two Debug dumps agrees to
         // 1e-5 relative (the Ackermann angle is written to 0.001° in the file).
         let nums = |s: String| -> Vec<f64> {
