@@ -141,10 +141,16 @@ fn lock_to_lock(pilot_area: f64) -> LockToLock {
     out
 }
 
+/// The shipped tractor's (static LS) lock to lock, run once for the tests that read it.
+fn shipped_lock_to_lock() -> &'static LockToLock {
+    static RUN: std::sync::OnceLock<LockToLock> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| lock_to_lock(0.0))
+}
+
 #[test]
 fn lock_to_lock_the_orbit_meters_its_displacement() {
     // the shipped tractor (static LS: no pilot flow)
-    let r = lock_to_lock(0.0);
+    let r = shipped_lock_to_lock();
     assert!(
         (r.orbit_per_rev / r.displacement - 1.0).abs() < 0.01,
         "{} m³/rev",
@@ -170,7 +176,7 @@ fn lock_to_lock_the_orbit_meters_its_displacement() {
 /// wheels self-centre off the right lock).
 #[test]
 fn lock_to_lock_turns_match_swept_volume_over_displacement() {
-    let r = lock_to_lock(0.0);
+    let r = shipped_lock_to_lock();
     assert!(
         (r.turns / r.expected - 1.0).abs() < 0.03,
         "{} turns against {}",
