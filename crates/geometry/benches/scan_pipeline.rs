@@ -1,13 +1,17 @@
 //! Benchmark of the whole pipeline on a scan-like reference valve of about N triangles per
 //! part (default 5 million; `SCAN_BENCH_TRIANGLES=...`): the reference valve with every
 //! opening rim sampled every 0.05 mm, remeshed isotropic to about N triangles
-//! (`scan::remesh`), σ = 20 µm noise, two small holes away from the openings and a random rigid motion, with a manifest that says
+//! (`scan::remesh` below 2 M triangles, then midpoint-subdivided: `scanlike::dense`), σ = 20 µm noise, two small holes away from the openings and a random rigid motion, with a manifest that says
 //! `axis = "fit"`. Times `valve::flow_table` (read, fit, snap, slice, outline fit, the
 //! 601-angle sweep of every connection) and `scan::check::check_meshes`.
 //!
 //! Generating the pair takes a while, so it is cached in `$CARGO_TARGET_DIR/scan-bench/`
 //! (or `target/scan-bench/`) and reused; the paths are printed so that the binaries can be
 //! timed on them too (`/usr/bin/time -v flowareas check ...`, `flowareas mesh ...`).
+//!
+//! The triangles are written in a Z-order through their centroids, as a scanner writes its
+//! mesh patch by patch (`bench_common::scan_order`); `SCAN_BENCH_ORDER=remesh` keeps the
+//! remesh's scattered order instead, which costs the reading about twice the CPU.
 //!
 //! Run: `cargo bench -p hydrosteer-geometry --bench scan_pipeline`; with
 //! `SCAN_BENCH_TRIANGLES=600000,1200000,2500000,5000000` it runs each size and prints how the
@@ -35,17 +39,18 @@ fn vm_hwm_mb() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn cache_dir(target: usize) -> PathBuf {
+fn cache_dir(target: usize, ordered: bool) -> PathBuf {
     let base = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target"));
     base.join(format!(
-        "scan-bench/valve_{target}_{}",
-        bench_common::SCAN_GENERATOR
+        "scan-bench/valve_{target}_{}{}",
+        bench_common::SCAN_GENERATOR,
+        if ordered { "" } else { "_remesh_order" }
     ))
 }
 
-fn generate(dir: &Path, target: usize) {
+fn generate(dir: &Path, target: usize, ordered: bool) {
     let t = Instant::now();
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes/reference_valve.toml");
     let params = ValveParams::read(&p).expect("reference parameters");
@@ -74,9 +79,13 @@ fn generate(dir: &Path, target: usize) {
             },
         );
         motion.apply_to(&mut s);
-        s
+        if ordered {
+            bench_common::scan_order(&s)
+        } else {
+            s
+        }
     };
-    let (s, b) = (scan(&v.spool, 1), scan(&v.sleeve, 2));
+    let (s, b) = rayon::join(|| scan(&v.spool, 1), || scan(&v.sleeve, 2));
     std::fs::create_dir_all(dir).expect("cache folder");
     write_stl(&dir.join("spool.stl"), &s).expect("write");
     write_stl(&dir.join("sleeve.stl"), &b).expect("write");
@@ -116,14 +125,17 @@ fn time(label: &str, f: &mut dyn FnMut()) -> Timing {
 /// One size: generate (or reuse) the pair, then time reading, the table and the check.
 /// Returns the triangles of both parts and the three timings.
 fn run_size(target: usize) -> ((usize, usize), [Timing; 3]) {
-    let dir = cache_dir(target);
+    // Triangles in a scanner's coherent order (default) or as the remesh leaves them
+    // (`SCAN_BENCH_ORDER=remesh`): see `bench_common::scan_order`.
+    let ordered = std::env::var("SCAN_BENCH_ORDER").map_or(true, |o| o != "remesh");
+    let dir = cache_dir(target, ordered);
     let (ps, pb, pm) = (
         dir.join("spool.stl"),
         dir.join("sleeve.stl"),
         dir.join("valve.manifest.toml"),
     );
     if !(ps.exists() && pb.exists() && pm.exists()) {
-        generate(&dir, target);
+        generate(&dir, target, ordered);
     }
     println!(
         "pair: {} {} (manifest {})",

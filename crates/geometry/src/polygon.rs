@@ -35,6 +35,78 @@ pub fn is_convex(p: &[[f64; 2]]) -> bool {
     })
 }
 
+/// Whether a closed polygon is simple: no two edges meet except consecutive ones at their
+/// shared vertex. An edge that doubles back along its predecessor (a fold: turning by 180°,
+/// which [`is_convex`] accepts because the cross product vanishes) counts as a crossing.
+/// Edges are swept in order of their lowest x, so the cost is about n·log n for the outlines
+/// of valve openings (few edges share an x range with many others).
+pub fn is_simple(p: &[[f64; 2]]) -> bool {
+    let n = p.len();
+    if n < 3 {
+        return false;
+    }
+    let edge = |i: usize| (p[i], p[(i + 1) % n]);
+    let mut order: Vec<usize> = (0..n).collect();
+    let lo = |i: usize| p[i][0].min(p[(i + 1) % n][0]);
+    let hi = |i: usize| p[i][0].max(p[(i + 1) % n][0]);
+    order.sort_by(|&a, &b| lo(a).total_cmp(&lo(b)));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let on_segment = |a: [f64; 2], b: [f64; 2], x: [f64; 2]| {
+        x[0] >= a[0].min(b[0])
+            && x[0] <= a[0].max(b[0])
+            && x[1] >= a[1].min(b[1])
+            && x[1] <= a[1].max(b[1])
+    };
+    for (k, &i) in order.iter().enumerate() {
+        let (a, b) = edge(i);
+        let (zl, zh) = (a[1].min(b[1]), a[1].max(b[1]));
+        for &j in &order[k + 1..] {
+            if lo(j) > hi(i) {
+                break;
+            }
+            let (c, d) = edge(j);
+            if c[1].max(d[1]) < zl || c[1].min(d[1]) > zh {
+                continue;
+            }
+            let adjacent_after = j == (i + 1) % n;
+            let adjacent_before = i == (j + 1) % n;
+            if adjacent_after || adjacent_before {
+                // Consecutive edges share one vertex; they must not run back along each
+                // other (collinear and pointing apart from the shared vertex's far side).
+                let (u0, shared, w0) = if adjacent_after { (a, b, d) } else { (c, d, b) };
+                let (u, w) = (
+                    [u0[0] - shared[0], u0[1] - shared[1]],
+                    [w0[0] - shared[0], w0[1] - shared[1]],
+                );
+                let (lu, lw) = (u[0].hypot(u[1]), w[0].hypot(w[1]));
+                let c2 = u[0] * w[1] - u[1] * w[0];
+                let d2 = u[0] * w[0] + u[1] * w[1];
+                if lu > 0.0 && lw > 0.0 && c2.abs() <= 1e-9 * lu * lw && d2 > 0.0 {
+                    return false;
+                }
+                continue;
+            }
+            let (d1, d2) = (cross(c, d, a), cross(c, d, b));
+            let (d3, d4) = (cross(a, b, c), cross(a, b, d));
+            if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+                && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+            {
+                return false;
+            }
+            if (d1 == 0.0 && on_segment(c, d, a))
+                || (d2 == 0.0 && on_segment(c, d, b))
+                || (d3 == 0.0 && on_segment(a, b, c))
+                || (d4 == 0.0 && on_segment(a, b, d))
+            {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// Sutherland-Hodgman: `subject` (any simple polygon) clipped by the convex counter-clockwise
 /// polygon `clip`. Exact for a convex subject, and several times faster than a general boolean.
 pub fn clip_convex(subject: &[[f64; 2]], clip: &[[f64; 2]]) -> Vec<[f64; 2]> {
@@ -71,6 +143,37 @@ pub fn clip_convex(subject: &[[f64; 2]], clip: &[[f64; 2]]) -> Vec<[f64; 2]> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn simple_polygons_and_folds() {
+        use super::is_simple;
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert!(is_simple(&square));
+        // A bow tie crosses itself.
+        assert!(!is_simple(&[
+            [0.0, 0.0],
+            [1.0, 1.0],
+            [1.0, 0.0],
+            [0.0, 1.0]
+        ]));
+        // A spike that runs up the right side and back down over itself (the fold the
+        // outline fit once made at a misplaced corner).
+        let fold = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 0.6],
+            [1.0, 0.3],
+            [1.0, 1.0],
+            [0.0, 1.0],
+        ];
+        assert!(!is_simple(&fold));
+        // A collinear vertex in the middle of a side is simple.
+        let mid = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [1.0, 1.0], [0.0, 1.0]];
+        assert!(is_simple(&mid));
+        // A non-adjacent vertex touching an edge is not.
+        let touch = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [1.0, 0.0], [0.0, 2.0]];
+        assert!(!is_simple(&touch));
+    }
+
     use super::*;
 
     #[test]

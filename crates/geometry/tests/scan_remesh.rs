@@ -312,6 +312,35 @@ fn reference_sleeve_is_remeshed_isotropic_on_its_surface() {
     assert_remesh("sleeve", &reference_dense_rims().sleeve, 0.4);
 }
 
+/// The level that ran away: at 0.58 mm the projection of one split's midpoint landed on an
+/// end of its edge, and the edge's other half was split again and again (2 million splits,
+/// 4.7 M triangles, then a collapse pass that did not finish). Now the count stays near the
+/// surface area over the target triangle's (about 0.2 M here), the mesh closed and manifold.
+#[test]
+fn the_reference_spool_at_0_58_mm_does_not_split_without_end() {
+    let m = reference_dense_rims().spool;
+    let e = 0.58;
+    let d = remesh(&m, &RemeshOptions::new(e)).unwrap();
+    let q = quality(&d, 0.75 * e);
+    println!("spool at {e} mm: {q:?}");
+    assert_eq!(closed_manifold_euler(&d), closed_manifold_euler(&m));
+    assert!(q.longest <= e * (1.0 + 1e-12), "{q:?}");
+    let area: f64 = m
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+            0.5 * norm(cross(sub(b, a), sub(c, a)))
+        })
+        .sum();
+    let expected = area / (3f64.sqrt() / 4.0 * (0.75 * e).powi(2));
+    assert!(
+        (q.triangles as f64) < 2.0 * expected,
+        "{} triangles against about {expected:.0}",
+        q.triangles
+    );
+}
+
 /// A box of long slivers (each face two triangles): flat faces and sharp edges only, so the
 /// remesh must keep the volume and every vertex on the box exactly.
 #[test]

@@ -1,5 +1,6 @@
 //! Issue 3 acceptance through the pipeline itself (`valve::flow_table`, what `flowareas mesh`
-//! calls): the reference valve made scan-like (σ = 20 µm on every vertex, small holes away
+//! calls): the reference valve made scan-like (remeshed into dense isotropic triangles of at
+//! most 0.4 mm, about half a million per part; σ = 20 µm on every vertex, small holes away
 //! from the openings, a random rigid motion that the pipeline is not told: the manifest says
 //! `axis = "fit"`) gives every connection's area within 2% of the clean table wherever the
 //! clean area exceeds 1 mm², first and last open angles within 0.1°, and a fitted axis within
@@ -94,6 +95,28 @@ fn scanned_with(
     s
 }
 
+/// Longest edge of the scan-like parts, mm: about half a million isotropic triangles per
+/// part (docs/scan.md §5).
+const SCAN_MAX_EDGE: f64 = 0.4;
+
+/// The clean parts remeshed isotropically at [`SCAN_MAX_EDGE`], once per test binary.
+fn remeshed_parts(clean: &valve::synth::ReferenceValve) -> (&'static Mesh, &'static Mesh) {
+    static PARTS: std::sync::OnceLock<(Mesh, Mesh)> = std::sync::OnceLock::new();
+    let p = PARTS.get_or_init(|| {
+        let (a, b) = rayon::join(
+            || hydrosteer_geometry::scan::scanlike::dense(&clean.spool, SCAN_MAX_EDGE),
+            || hydrosteer_geometry::scan::scanlike::dense(&clean.sleeve, SCAN_MAX_EDGE),
+        );
+        println!(
+            "remeshed at {SCAN_MAX_EDGE} mm: spool {} and sleeve {} triangles",
+            a.triangle_count(),
+            b.triangle_count()
+        );
+        (a, b)
+    });
+    (&p.0, &p.1)
+}
+
 /// Worst relative area error (clean area > 1 mm²) and timing shift of each connection, for
 /// the scan-like reference valve with noise `sigma` (mm); asserts the axis tolerance.
 fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
@@ -114,9 +137,12 @@ fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
     // Holes on the sleeve's outside and at the spool's bore end, away from every opening.
     let holes = scan_common::holes_away_from_openings();
     let motion = scan_common::scan_motion();
-    // The CAD strips are kept (max_edge 1 m): a few ten thousand triangles per part.
-    let spool = scanned_with(&clean.spool, &holes, 1e3, 1, &motion, sigma);
-    let sleeve = scanned_with(&clean.sleeve, &holes, 1e3, 2, &motion, sigma);
+    // Dense isotropic triangles (the remesh at 0.4 mm, done once for every noise level: the
+    // remeshed parts have no edge above 0.4 mm, so `scan_like` keeps them and adds noise,
+    // holes and motion only).
+    let (dense_spool, dense_sleeve) = remeshed_parts(&clean);
+    let spool = scanned_with(dense_spool, &holes, SCAN_MAX_EDGE, 1, &motion, sigma);
+    let sleeve = scanned_with(dense_sleeve, &holes, SCAN_MAX_EDGE, 2, &motion, sigma);
     let mut fit_manifest = clean.manifest.clone();
     fit_manifest.fit_axis = true;
     let text = fit_manifest.to_toml();
@@ -212,7 +238,14 @@ fn error_against_noise_from_0_to_30_um() {
     for (s, w, t) in &rows {
         println!("| {s} | {:.3} % | {t:.2}° |", 100.0 * w);
     }
-    assert!(rows[0].1 < 1e-3, "noise-free scan: {}", rows[0].1);
+    // Without noise the remeshed parts are not the CAD parts: every vertex stays on the
+    // surface, but triangles across the facet creases of a hole's wall cut chords within
+    // max_edge/200 (2 µm) of it. Measured: 0.04–0.09 % near 1 mm² on eight connections,
+    // 0.27 % on LS-T (1.0047 against 1.0020 mm² at −2.05°), all smaller, none shifted.
+    assert!(
+        rows[0].1 < 5e-3 && rows[0].2 == 0.0,
+        "noise-free scan: {rows:?}"
+    );
     for w in rows.windows(2) {
         assert!(w[1].1 > w[0].1, "{rows:?}");
     }

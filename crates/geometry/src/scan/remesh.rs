@@ -682,6 +682,18 @@ impl<'o> Work<'o> {
             }
             let (q, face) = self.orig.project(mid, &faces);
             self.faces = faces;
+            // The projection of the midpoint can land on (or next to) one of the ends, when
+            // the patch walk from a rim vertex's fan does not reach the triangle under the
+            // midpoint. Such a split makes a zero-length edge and leaves the other half as
+            // long as the whole: the level at 0.58 mm of the reference spool split one edge
+            // two million times. The midpoint itself is kept then (on the chord, off the
+            // surface by its sagitta); the relaxation projects it again later.
+            let half = 0.5 * dist2(self.pos[a as usize], self.pos[b as usize]).sqrt();
+            let q = if dist2(q, mid).sqrt() > 0.5 * half {
+                mid
+            } else {
+                q
+            };
             (Kind::Free, q, face)
         };
         self.pos.push(p);

@@ -69,9 +69,13 @@ pub struct OutlineFit {
     /// The noise σ the segmentation used: the larger of the caller's and the outline's own
     /// ([`outline_noise`]).
     pub sigma: f64,
-    /// True if the fit moved the outline's area by more than 2σ·perimeter and the raw
-    /// outline was kept instead (`primitives` is then empty).
+    /// True if the fit moved the outline's area by more than 2σ·perimeter, or its outline
+    /// was not simple (a fold or a crossing), and the raw outline was kept instead
+    /// (`primitives` is then empty).
     pub fell_back: bool,
+    /// Points per independent noise sample along the outline (τ ≥ 1, from the residuals of
+    /// a first segmentation); the segmentation's data term was taken at σ²·τ when τ > 1.5.
+    pub correlation: f64,
 }
 
 /// Prefix sums of 1, x, y, xx, xy, yy, xz, yz, zz (z = x² + y²) over normalised points.
@@ -174,6 +178,7 @@ pub fn fit_outline(poly: &[[f64; 2]], sigma: f64) -> OutlineFit {
         outliers: 0,
         sigma: 0.0,
         fell_back: false,
+        correlation: 1.0,
     };
     if n < 6 {
         return identity();
@@ -203,18 +208,35 @@ pub fn fit_outline(poly: &[[f64; 2]], sigma: f64) -> OutlineFit {
             [(p[0] - c[0]) / size, (p[1] - c[1]) / size]
         })
         .collect();
-    let (mut runs, cost) = segment(&q, sig);
-    if runs.len() >= 2 {
-        // The start may have cut a primitive in two (the last and first runs): try again
-        // from the first junction found, and keep the cheaper segmentation.
-        let shift = runs[0].1;
-        let mut r = q.clone();
-        r.rotate_left(shift);
-        let (runs2, cost2) = segment(&r, sig);
-        if cost2 < cost {
-            q = r;
-            runs = runs2;
+    // Neighbouring points of a dense scan's outline share their noise (the slice crosses
+    // several wall triangles around each rim vertex, and all of those crossings follow that
+    // vertex), so n points carry only about n/τ independent samples. Weighing each point as
+    // if it were independent lets the segmentation pay for a primitive per cluster of
+    // points (a fold at a misplaced corner once came of it). So: segment at σ, measure τ
+    // from the residuals along the runs found, and when τ is above 1.5 segment again with
+    // the data term at σ²·τ (the effective sample size).
+    let segment_both = |q: &mut Vec<[f64; 2]>, s: f64| {
+        let (mut runs, cost) = segment(q, s);
+        if runs.len() >= 2 {
+            // The start may have cut a primitive in two (the last and first runs): try
+            // again from the first junction found, and keep the cheaper segmentation.
+            let shift = runs[0].1;
+            let mut r = q.clone();
+            r.rotate_left(shift);
+            let (runs2, cost2) = segment(&r, s);
+            if cost2 < cost {
+                *q = r;
+                runs = runs2;
+            }
         }
+        runs
+    };
+    let q0 = q.clone();
+    let mut runs = segment_both(&mut q, sig);
+    let tau = residual_correlation(&q, &runs, sig);
+    if tau > 1.5 {
+        q = q0;
+        runs = segment_both(&mut q, sig * tau.sqrt());
     }
     // Refit every run, project its points, join the primitives.
     let mut prims: Vec<Primitive> = Vec::with_capacity(runs.len());
@@ -267,11 +289,13 @@ pub fn fit_outline(poly: &[[f64; 2]], sigma: f64) -> OutlineFit {
     let perim = crate::polygon::perimeter(&q);
     if (area(&ring) - area(&q)).abs() > 2.0 * sig * perim
         || ring.len() < 3
+        || !crate::polygon::is_simple(&ring)
         || (turning(&ring).abs() - std::f64::consts::TAU).abs() > 0.5
     {
         let mut f = identity();
         f.sigma = sig * size;
         f.fell_back = true;
+        f.correlation = tau;
         return f;
     }
     // Back to the input's coordinates and starting point.
@@ -299,6 +323,7 @@ pub fn fit_outline(poly: &[[f64; 2]], sigma: f64) -> OutlineFit {
         outliers,
         sigma: sig * size,
         fell_back: false,
+        correlation: tau,
     }
 }
 
@@ -330,6 +355,55 @@ pub fn outline_noise(p: &[[f64; 2]]) -> f64 {
     let mut dev: Vec<f64> = h.iter().map(|x| (x - med).abs()).collect();
     dev.sort_by(f64::total_cmp);
     1.4826 * dev[n / 2] / 1.5f64.sqrt()
+}
+
+/// How many consecutive outline points share one noise sample: the integrated
+/// autocorrelation time τ = 1 + 2·Σρ_k of the signed residuals of the points from the
+/// primitives of a first segmentation (lags 1 to 10, summed up to the first lag whose
+/// correlation is not positive), at least 1. Only pairs within one run count, the 3 points
+/// at each end of a run (near corners) are left out, and residuals beyond 4σ are clipped.
+fn residual_correlation(q: &[[f64; 2]], runs: &[(usize, usize, Kind)], sig: f64) -> f64 {
+    const MAX_LAG: usize = 10;
+    const END: usize = 3;
+    let mut res: Vec<Vec<f64>> = Vec::new();
+    for &(a, b, kind) in runs {
+        if b - a < 2 * END + MAX_LAG + 2 {
+            continue;
+        }
+        let pts = &q[a..b];
+        let prim = fit_kind(pts, kind);
+        res.push(
+            pts[END..pts.len() - END]
+                .iter()
+                .map(|p| signed_distance(&prim, *p).clamp(-4.0 * sig, 4.0 * sig))
+                .collect(),
+        );
+    }
+    let var_n: f64 = res.iter().flatten().map(|x| x * x).sum();
+    let count = res.iter().map(|r| r.len()).sum::<usize>();
+    if count < 40 || var_n <= 0.0 {
+        return 1.0;
+    }
+    let var = var_n / count as f64;
+    let mut tau = 1.0;
+    for k in 1..=MAX_LAG {
+        let (mut sum, mut pairs) = (0.0, 0usize);
+        for r in &res {
+            for i in 0..r.len().saturating_sub(k) {
+                sum += r[i] * r[i + k];
+                pairs += 1;
+            }
+        }
+        if pairs == 0 {
+            break;
+        }
+        let rho = sum / pairs as f64 / var;
+        if rho <= 0.0 {
+            break;
+        }
+        tau += 2.0 * rho;
+    }
+    tau
 }
 
 /// Total turning of a closed polygon, radians (±2π for a simple one); zero-length edges
@@ -453,6 +527,14 @@ fn segment_all(q: &[[f64; 2]], sig: f64) -> (Vec<(usize, usize, Kind)>, f64) {
     }
     runs.reverse();
     (runs, best[n])
+}
+
+/// Signed distance: left of a line's direction positive, outside an arc positive.
+fn signed_distance(p: &Primitive, x: [f64; 2]) -> f64 {
+    match *p {
+        Primitive::Line { point, dir } => (x[0] - point[0]) * dir[1] - (x[1] - point[1]) * dir[0],
+        Primitive::Arc { centre, radius } => (x[0] - centre[0]).hypot(x[1] - centre[1]) - radius,
+    }
 }
 
 fn distance(p: &Primitive, x: [f64; 2]) -> f64 {
@@ -804,6 +886,41 @@ mod tests {
         }
         assert_eq!(fit_outline(&rect(3.0, 1.0, 0.1), 0.0).primitives.len(), 4);
         assert_eq!(fit_outline(&circle(1.25, 80), 0.0).primitives.len(), 1);
+    }
+
+    /// A dense scan's outline: clusters of 7 consecutive points share one noise sample (the
+    /// slice's crossings around one rim vertex). Counted as independent points, clusters pay
+    /// for primitives of their own; with the correlation measured, the slot's four sides come
+    /// back as four lines and the outline stays simple.
+    #[test]
+    fn clustered_noise_is_counted_once_per_cluster() {
+        // A 4.4 × 3.1 mm slot, points every 12 µm, σ = 20 µm shared by runs of 7 points.
+        let clean = rect(4.4, 3.1, 0.012);
+        let mut g = SplitMix64::new(11);
+        let mut shared = [0.0, 0.0];
+        let p: Vec<[f64; 2]> = clean
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                if i % 7 == 0 {
+                    shared = [0.020 * g.normal(), 0.020 * g.normal()];
+                }
+                [q[0] + shared[0], q[1] + shared[1]]
+            })
+            .collect();
+        let f = fit_outline(&p, 0.020);
+        println!(
+            "τ {:.2}, {} primitives, raw kept {}",
+            f.correlation,
+            f.primitives.len(),
+            f.fell_back
+        );
+        assert!(f.correlation > 3.0, "τ {}", f.correlation);
+        assert!(!f.fell_back);
+        assert_eq!(f.primitives.len(), 4, "{:?}", f.primitives);
+        assert!(crate::polygon::is_simple(&f.polygon));
+        let (a0, a1) = (signed_area(&clean), signed_area(&f.polygon));
+        assert!((a1 - a0).abs() < 0.05, "{a0} {a1}");
     }
 
     #[test]

@@ -156,7 +156,76 @@ pub fn dense(mesh: &Mesh, max_edge: f64) -> Mesh {
     if longest <= max2 {
         return mesh.clone();
     }
-    remesh(mesh, &RemeshOptions::new(max_edge)).unwrap_or_else(|_| refine(mesh, max_edge))
+    // The remesh's cost per triangle grows with its size (its coarse-to-fine levels and the
+    // walks of its projections), so a density finer than REMESH_LIMIT triangles is the
+    // remesh at 2^k·max_edge subdivided k times: every subdivided triangle is similar to its
+    // parent (same angles), its edges are halved, and the new vertices lie on the parent's
+    // edges, within edge²/(8·R) of a curved surface of radius R (under 1 µm for 0.4 mm
+    // parent edges on the valve's 17.5 mm interface).
+    let levels = subdivisions_for(mesh, max_edge);
+    match remesh(
+        mesh,
+        &RemeshOptions::new(max_edge * f64::from(1u32 << levels)),
+    ) {
+        Ok(mut m) => {
+            for _ in 0..levels {
+                m = subdivide(&m);
+            }
+            m
+        }
+        Err(_) => refine(mesh, max_edge),
+    }
+}
+
+/// How many times [`dense`] subdivides its remesh for `max_edge` on `mesh`: the smallest k
+/// (at most 4) for which the remesh at `2^k·max_edge` is expected to stay within
+/// [`REMESH_LIMIT`] triangles, the expectation being the surface area over an equilateral
+/// triangle of the target edge `0.75·2^k·max_edge`.
+pub fn subdivisions_for(mesh: &Mesh, max_edge: f64) -> u32 {
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|&[a, b, c]| {
+            let [a, b, c] = [a, b, c].map(|i| mesh.vertices[i as usize]);
+            0.5 * norm(triangle_cross(a, b, c))
+        })
+        .sum();
+    let expected = |e: f64| area / (3f64.sqrt() / 4.0 * (0.75 * e).powi(2));
+    let mut levels = 0;
+    while expected(max_edge * f64::from(1u32 << levels)) > REMESH_LIMIT as f64 && levels < 4 {
+        levels += 1;
+    }
+    levels
+}
+
+/// Largest number of triangles [`dense`] asks one remesh for (by its area; a few CPU-s); a finer
+/// density is that remesh subdivided ([`subdivide`]).
+pub const REMESH_LIMIT: usize = 2_000_000;
+
+/// Uniform midpoint subdivision: every triangle becomes four similar ones (its three corner
+/// triangles and the middle one), orientation kept; shared edges get one midpoint, so a
+/// closed manifold stays closed and manifold.
+pub fn subdivide(mesh: &Mesh) -> Mesh {
+    let mut vertices = mesh.vertices.clone();
+    vertices.reserve(mesh.triangles.len() * 3 / 2 + 2);
+    let mut mids: FastMap<u64, u32> = FastMap::default();
+    mids.reserve(mesh.triangles.len() * 3 / 2 + 2);
+    let mut triangles = Vec::with_capacity(mesh.triangles.len() * 4);
+    for &[a, b, c] in &mesh.triangles {
+        let mut mid = |p: u32, q: u32| {
+            *mids.entry(edge_key(p, q)).or_insert_with(|| {
+                let m = scale(add(vertices[p as usize], vertices[q as usize]), 0.5);
+                vertices.push(m);
+                (vertices.len() - 1) as u32
+            })
+        };
+        let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+        triangles.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    Mesh {
+        vertices,
+        triangles,
+    }
 }
 
 /// Split edges longer than `max_edge` until none is left (conforming; see the module doc).
@@ -313,6 +382,52 @@ mod tests {
             for (p, q) in [(a, b), (b, c), (c, a)] {
                 let l = norm(sub(r.vertices[p as usize], r.vertices[q as usize]));
                 assert!(l <= 0.8 + 1e-12, "edge {l}");
+            }
+        }
+    }
+
+    /// Angles of a triangle, sorted, degrees.
+    fn angles(m: &Mesh, t: [u32; 3]) -> [f64; 3] {
+        let p = t.map(|i| m.vertices[i as usize]);
+        let mut a = [0.0; 3];
+        for k in 0..3 {
+            let (u, v) = (sub(p[(k + 1) % 3], p[k]), sub(p[(k + 2) % 3], p[k]));
+            a[k] = (dot(u, v) / (norm(u) * norm(v)))
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+        }
+        a.sort_by(f64::total_cmp);
+        a
+    }
+
+    #[test]
+    fn subdivision_keeps_closedness_volume_and_angles() {
+        // A faceted tube: every face planar, so the volume is kept exactly.
+        let m = GridTube::new(vec![8.0, 17.0], 24, 0.0, 20.0, 3, (0, 1)).mesh();
+        let s = subdivide(&m);
+        assert_eq!(s.triangles.len(), 4 * m.triangles.len());
+        // Euler: V − E + F is kept (E = 3F/2 on a closed mesh), so V grows by E.
+        assert_eq!(
+            s.vertices.len(),
+            m.vertices.len() + 3 * m.triangles.len() / 2
+        );
+        let mut edges: FastMap<u64, usize> = FastMap::default();
+        for &[a, b, c] in &s.triangles {
+            for (p, q) in [(a, b), (b, c), (c, a)] {
+                *edges.entry(edge_key(p, q)).or_default() += 1;
+            }
+        }
+        assert!(edges.values().all(|&n| n == 2), "an edge not shared by two");
+        assert!((s.signed_volume() - m.signed_volume()).abs() < 1e-9 * m.signed_volume());
+        // Each child is similar to its parent: children k·4..k·4+4 come from parent k.
+        for (k, &t) in m.triangles.iter().enumerate() {
+            let a0 = angles(&m, t);
+            for c in &s.triangles[4 * k..4 * k + 4] {
+                let a1 = angles(&s, *c);
+                for (x, y) in a0.iter().zip(&a1) {
+                    assert!((x - y).abs() < 1e-9, "{a0:?} vs {a1:?}");
+                }
             }
         }
     }

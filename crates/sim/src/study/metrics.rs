@@ -6,8 +6,13 @@
 //! * peaks: over the samples from the first reversal on, so that the start from rest (where
 //!   the driver model's first correction gives a kick) does not count as the loop's peak;
 //! * `sign_change_slope_Nm_per_deg`: |ΔT/Δθ| over the samples within ±1° of the sign change
-//!   after each reversal, the steepness of the torque transition (a "more gradual" sign
-//!   change is a smaller slope);
+//!   after each reversal, the local steepness at the zero crossing (a local measure: where
+//!   the crossing falls on the loop moves with the variant, see `sign_change_width_deg`);
+//! * `sign_change_width_deg`: the steering-wheel travel over which the torque passes from
+//!   +b to −b (b = [`SIGN_CHANGE_BAND`] × the run's peak |T|, the band |T / T_peak| < 0.1 of the
+//!   paper's normalised plots) around the sign change after each reversal: how gradual "the
+//!   transition between a positive and a negative value" (paper 5.1, Fig. 14) is, wider = more
+//!   gradual. It measures the whole passage through the band, not one point on it;
 //! * `return_drive_torque_Nm`: mean of −T · sign(θ_rev) from each reversal until the wheel is
 //!   back at centre (returns that reach it within the run), the torque the driver spends
 //!   turning the wheel back (positive: turning it back; the less the aligning moment helps,
@@ -24,6 +29,8 @@ use crate::vehicle::loop_metrics::loop_metrics;
 pub const HYSTERESIS: f64 = 0.02;
 /// See [`HYSTERESIS`].
 pub const WINDOW: f64 = 0.01;
+/// Half-width of the torque band of `sign_change_width_deg`, as a fraction of the peak |T|.
+pub const SIGN_CHANGE_BAND: f64 = 0.1;
 
 /// Sample index of the first reversal (0 without one): where the steady loop starts.
 pub fn first_reversal(angle_deg: &[f64]) -> usize {
@@ -77,6 +84,9 @@ pub struct StudyMetrics {
     /// Mean |dT/dθ| across the sign change (N·m/deg).
     #[serde(with = "nan_null")]
     pub sign_change_slope_Nm_per_deg: f64,
+    /// Mean travel over which T passes from +b to −b around the sign change (deg).
+    #[serde(with = "nan_null", default = "nan")]
+    pub sign_change_width_deg: f64,
     /// Mean fall of |T| from its peak to the reversal on each branch (N·m).
     #[serde(with = "nan_null")]
     pub fall_from_peak_Nm: f64,
@@ -106,6 +116,38 @@ mod nan_null {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// Travel (deg) over which `torque` passes from +b to −b (signs relative to `s0`, the sign it
+/// had before the reversal at sample `from`) around its first sign change after `from`,
+/// before sample `end`:
+/// from the last downward crossing of +b at or before the sign change (the reversal itself if
+/// T is already inside the band there) to the first crossing of −b after it, both
+/// interpolated. `None` without a sign change or without reaching −b.
+fn band_crossing_width(
+    angle_deg: &[f64],
+    torque: &[f64],
+    from: usize,
+    end: usize,
+    s0: f64,
+    b: f64,
+) -> Option<f64> {
+    let x = |j: usize| s0 * torque[j];
+    let sc = (from..end.saturating_sub(1)).find(|&j| x(j) > 0.0 && x(j + 1) <= 0.0)?;
+    let at = |j: usize, lev: f64| {
+        let f = (x(j) - lev) / (x(j) - x(j + 1));
+        angle_deg[j] + f * (angle_deg[j + 1] - angle_deg[j])
+    };
+    let j1 = (sc..end.saturating_sub(1)).find(|&j| x(j) > -b && x(j + 1) <= -b)?;
+    let a0 = (from..=sc)
+        .rev()
+        .find(|&j| x(j) >= b && x(j + 1) < b)
+        .map_or(angle_deg[from], |j| at(j, b));
+    Some((at(j1, -b) - a0).abs())
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
@@ -140,8 +182,33 @@ impl StudyMetrics {
         let steady = &torque[from.min(n)..n];
         let peak_positive = steady.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let peak_negative = steady.iter().cloned().fold(f64::INFINITY, f64::min);
+        let peak = peak_positive.abs().max(peak_negative.abs());
+        // The sign T had before each reversal, from the sample loop_metrics uses for it (a
+        // window before the extreme).
+        let (lo, hi) = angle_deg[..n]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), a| {
+                (l.min(*a), h.max(*a))
+            });
+        let w = WINDOW * (hi - lo);
+        let width = mean(revs.iter().enumerate().filter_map(|(k, r)| {
+            let i = r.index;
+            let before = (0..i)
+                .rev()
+                .find(|&j| (angle_deg[j] - angle_deg[i]).abs() >= w)
+                .unwrap_or(0);
+            let end = revs.get(k + 1).map_or(n, |x| x.index + 1).min(n);
+            band_crossing_width(
+                angle_deg,
+                torque,
+                i,
+                end,
+                torque[before].signum(),
+                SIGN_CHANGE_BAND * peak,
+            )
+        }));
         StudyMetrics {
-            peak_torque_Nm: peak_positive.abs().max(peak_negative.abs()),
+            peak_torque_Nm: peak,
             peak_positive_Nm: peak_positive,
             peak_negative_Nm: peak_negative,
             loop_area_J_per_cycle: if m.cycle_areas.is_empty() {
@@ -159,6 +226,7 @@ impl StudyMetrics {
                     .filter_map(|r| r.sign_change_travel.map(f64::to_degrees)),
             ),
             sign_change_slope_Nm_per_deg: slope,
+            sign_change_width_deg: width,
             fall_from_peak_Nm: mean(revs.iter().map(|r| r.fall_from_peak)),
             return_drive_torque_Nm: ret,
             symmetry_error: m.symmetry_error.unwrap_or(f64::NAN),
@@ -180,6 +248,7 @@ impl StudyMetrics {
                 "sign_change_slope_Nm_per_deg",
                 self.sign_change_slope_Nm_per_deg,
             ),
+            ("sign_change_width_deg", self.sign_change_width_deg),
             ("fall_from_peak_Nm", self.fall_from_peak_Nm),
             ("return_drive_torque_Nm", self.return_drive_torque_Nm),
             ("symmetry_error", self.symmetry_error),
@@ -233,6 +302,15 @@ mod tests {
         );
         assert_eq!(m.reversals, 4.0);
         assert!(m.symmetry_error < 1e-6);
-        assert_eq!(m.columns().len(), 12);
+        // The band crossing: T = R sin(ωt + φ) passes +b and −b at ωt = π − φ ∓ asin(b/R).
+        let u = SIGN_CHANGE_BAND.asin(); // b = 0.1 R (the peak is R)
+        let x0 = PI - b.atan2(a);
+        let width = (amp * (x0 - u).sin() - amp * (x0 + u).sin()).abs();
+        assert!(
+            (m.sign_change_width_deg - width).abs() < 1e-3 * width,
+            "{} {width}",
+            m.sign_change_width_deg
+        );
+        assert_eq!(m.columns().len(), 13);
     }
 }

@@ -166,6 +166,7 @@ pub fn summary_text(title: &str, records: &[RunRecord], failures: &[Failure]) ->
         "reversal_step_Nm",
         "sign_change_travel_deg",
         "sign_change_slope_Nm_per_deg",
+        "sign_change_width_deg",
         "fall_from_peak_Nm",
         "return_drive_torque_Nm",
     ];
