@@ -2,7 +2,8 @@
 //! (default 5 million; `SCAN_BENCH_TRIANGLES=...` to change): reading the binary STL files,
 //! fitting each cylinder and the valve frame, the topology report, and the whole check
 //! (fit, snapping, outlines, self-intersections near the interface) of the pair, with the
-//! peak memory (VmHWM).
+//! peak memory (VmHWM). The triangles are written in a scanner's coherent order
+//! (`bench_common::scan_order`).
 //!
 //! Run: `cargo bench -p hydrosteer-geometry --bench scan_check`.
 
@@ -65,6 +66,8 @@ fn main() {
     let mut b = scan_like(&sleeve, &opts(2, edge_b));
     motion.apply_to(&mut s);
     motion.apply_to(&mut b);
+    // A scanner's coherent triangle order (bench_common::scan_order).
+    let (s, b) = (bench_common::scan_order(&s), bench_common::scan_order(&b));
     println!(
         "scan-like pair: spool {} triangles (max edge {:.4} mm), sleeve {} triangles ({:.4} mm), noise σ 20 µm, made in {:.1} s",
         s.triangles.len(),

@@ -31,7 +31,11 @@
 //! Feature edges are never flipped. Every other vertex stays on the original surface: after
 //! each move it is projected onto the nearest original triangle of its own smooth patch
 //! (reached by walking across non-feature edges), and a move whose projection lands farther
-//! than `max_deviation` from the tangent-plane target (off the patch) is not made.
+//! than `max_deviation` from the tangent-plane target (off the patch) is not made. One
+//! exception: a split whose projected midpoint lands near an end of its edge (the walk did
+//! not reach the triangle under it) keeps the chord's midpoint, off the surface by the
+//! chord's sagitta, until a relaxation moves it (on the reference valve at 0.4 mm every vertex
+//! ends within 1e-9 mm of the surface).
 //!
 //! **Safety.** The mesh stays closed, manifold, consistently oriented and of the same genus: a
 //! collapse needs the link condition (the edge's ends share exactly the two opposite
