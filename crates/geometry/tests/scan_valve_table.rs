@@ -99,10 +99,12 @@ fn scanned_with(
 /// part (docs/scan.md §5).
 const SCAN_MAX_EDGE: f64 = 0.4;
 
-/// The clean parts remeshed isotropically at [`SCAN_MAX_EDGE`], once per test binary.
-fn remeshed_parts(clean: &valve::synth::ReferenceValve) -> (&'static Mesh, &'static Mesh) {
+/// The parts of [`reference_dense_rims`] remeshed isotropically at [`SCAN_MAX_EDGE`], once
+/// per test binary.
+fn remeshed_parts() -> (&'static Mesh, &'static Mesh) {
     static PARTS: std::sync::OnceLock<(Mesh, Mesh)> = std::sync::OnceLock::new();
     let p = PARTS.get_or_init(|| {
+        let clean = reference_dense_rims();
         let (a, b) = rayon::join(
             || hydrosteer_geometry::scan::scanlike::dense(&clean.spool, SCAN_MAX_EDGE),
             || hydrosteer_geometry::scan::scanlike::dense(&clean.sleeve, SCAN_MAX_EDGE),
@@ -140,7 +142,7 @@ fn scan_table_errors(sigma: f64) -> Vec<(String, f64, f64)> {
     // Dense isotropic triangles (the remesh at 0.4 mm, done once for every noise level: the
     // remeshed parts have no edge above 0.4 mm, so `scan_like` keeps them and adds noise,
     // holes and motion only).
-    let (dense_spool, dense_sleeve) = remeshed_parts(&clean);
+    let (dense_spool, dense_sleeve) = remeshed_parts();
     let spool = scanned_with(dense_spool, &holes, SCAN_MAX_EDGE, 1, &motion, sigma);
     let sleeve = scanned_with(dense_sleeve, &holes, SCAN_MAX_EDGE, 2, &motion, sigma);
     let mut fit_manifest = clean.manifest.clone();

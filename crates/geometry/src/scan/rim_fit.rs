@@ -538,14 +538,7 @@ fn signed_distance(p: &Primitive, x: [f64; 2]) -> f64 {
 }
 
 fn distance(p: &Primitive, x: [f64; 2]) -> f64 {
-    match *p {
-        Primitive::Line { point, dir } => {
-            ((x[0] - point[0]) * dir[1] - (x[1] - point[1]) * dir[0]).abs()
-        }
-        Primitive::Arc { centre, radius } => {
-            ((x[0] - centre[0]).hypot(x[1] - centre[1]) - radius).abs()
-        }
-    }
+    signed_distance(p, x).abs()
 }
 
 /// Line or arc through `pts`; returns it and the number of outliers left out of the refit.
