@@ -1,11 +1,13 @@
 //! `diagnose` over the whole Table 1 campaign (7 reliefs × 4 speeds, one revolution each way,
 //! 500 Hz, synthetic with a hidden spring asymmetry): first the cost of one evaluation of the
 //! campaign (every run simulated once at diagnose's solver tolerance, serially, per speed),
+//! for the model as given (chamber orbit motors) and for the search's model (mean-value),
 //! then the whole diagnosis: wall and CPU time in total, for the baseline fit and per
 //! candidate effect. Target: under 60 s on the 2-core development machine.
 //!
 //! `cargo bench -p hydrosteer-sim --bench diagnose` (needs the generated areas/ tables);
-//! `-- --eval-only` stops after the cost of one evaluation.
+//! `-- --eval-only` stops after the cost of one evaluation; `-- --as-model` searches with the
+//! model's own (chamber) orbit motors instead of the default mean-value ones.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -47,6 +49,7 @@ fn load() -> String {
 
 fn main() {
     let eval_only = std::env::args().any(|a| a == "--eval-only");
+    let as_model = std::env::args().any(|a| a == "--as-model");
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let rig = Rig::load(&repo.join("sim/rig/table1.toml")).expect("rig (areas/ tables generated?)");
     let seed = 7;
@@ -65,31 +68,45 @@ fn main() {
         load()
     );
 
-    // one evaluation, serially, run by run
-    let opts = DiagnoseOptions::default();
+    // one evaluation, serially, run by run: the model as given (chamber orbit motors) and
+    // the search's (mean-value orbit motors)
+    let mut opts = DiagnoseOptions::default();
+    if as_model {
+        opts.search_orbit = None;
+    }
     let tight = tightened(&campaign, opts.fit.solver_rtol);
     let ev = Evaluator::new(&tight, Some(false), opts.fit.max_points);
-    let mut by_speed: BTreeMap<String, (usize, f64, usize)> = BTreeMap::new();
-    let mut one_eval = 0.0;
-    for (i, run) in tight.runs.iter().enumerate() {
-        let t = Instant::now();
-        let sim = simulate_run(&tight.rig, &rig.model, run, &ev.samples[&i]).unwrap();
-        let s = t.elapsed().as_secs_f64();
-        one_eval += s;
-        let speed = run.name.rsplit('_').next().unwrap_or("?").to_string();
-        let e = by_speed.entry(speed).or_default();
-        e.0 += 1;
-        e.1 += s;
-        e.2 += sim.stats.steps;
-    }
-    println!(
-        "\none evaluation of the campaign (rtol {:.0e}, serial, load {}): {one_eval:.1} s\n",
-        tight.rig.solver.rtol,
-        load()
-    );
-    println!("| speed | runs | seconds | solver steps |\n|---|---|---|---|");
-    for (speed, (n, s, steps)) in &by_speed {
-        println!("| {speed} | {n} | {s:.1} | {steps} |");
+    let mut search_model = rig.model.clone();
+    search_model.set_orbit_model(hydrosteer_sim::model::OrbitModel::MeanValue);
+    for (label, model) in [
+        ("model as given", &rig.model),
+        ("mean-value model", &search_model),
+    ] {
+        let mut by_speed: BTreeMap<String, (usize, f64, usize)> = BTreeMap::new();
+        let mut one_eval = 0.0;
+        let c0 = cpu_seconds();
+        for (i, run) in tight.runs.iter().enumerate() {
+            let t = Instant::now();
+            let sim = simulate_run(&tight.rig, model, run, &ev.samples[&i]).unwrap();
+            let s = t.elapsed().as_secs_f64();
+            one_eval += s;
+            let speed = run.name.rsplit('_').next().unwrap_or("?").to_string();
+            let e = by_speed.entry(speed).or_default();
+            e.0 += 1;
+            e.1 += s;
+            e.2 += sim.stats.steps;
+        }
+        println!(
+            "\none evaluation of the campaign, {label} (orbit {}; rtol {:.0e}, serial, load {}): {one_eval:.1} s wall, {:.1} CPU-s\n",
+            model.orbits.first().map_or("-", |o| o.model.name()),
+            tight.rig.solver.rtol,
+            load(),
+            cpu_seconds() - c0
+        );
+        println!("| speed | runs | seconds | solver steps |\n|---|---|---|---|");
+        for (speed, (n, s, steps)) in &by_speed {
+            println!("| {speed} | {n} | {s:.1} | {steps} |");
+        }
     }
     if eval_only {
         return;
@@ -106,6 +123,10 @@ fn main() {
         .flat_map(|r| &r.candidates)
         .map(|c| c.evaluations)
         .sum();
+    println!(
+        "\nsearch with the orbit motors as {}",
+        opts.search_orbit.map_or("in the model file", |o| o.name())
+    );
     println!("\n| step | model evaluations | seconds |\n|---|---|---|");
     println!("| baseline fit | - | {:.1} |", d.baseline_seconds);
     for (k, r) in d.rounds.iter().enumerate() {
@@ -122,12 +143,18 @@ fn main() {
     }
     println!("| total | {evaluations} (candidates) | {total:.1} wall, {cpu:.1} CPU |");
     println!(
-        "\nnamed {:?} (confidence {}): {}\nload at the end {}",
+        "\nnamed {:?} (confidence {}): {}\nχ²/n: model as given {:.2}, after the baseline fit {:.2}, named effects on the model as given {:.2}\nload at the end {}",
         d.named,
         d.confidence.label(),
         d.statement,
+        d.chi2_initial,
+        d.chi2_baseline,
+        d.chi2_as_given,
         load()
     );
+    for r in &d.reasons {
+        println!("  reason: {r}");
+    }
     println!(
         "target < 60 s: {}",
         if total < 60.0 { "met" } else { "NOT met" }

@@ -153,10 +153,29 @@ impl Profile {
     }
 
     fn segment(&self, t: f64) -> (usize, &Segment) {
-        let k = self
-            .segments
-            .partition_point(|s| s.t0 <= t)
-            .saturating_sub(1);
+        let n = self.segments.len();
+        // the segment k holds t when t0(k) ≤ t < t0(k + 1); the first one also holds what
+        // comes before, the last one what comes after
+        let holds = |k: usize| {
+            (k == 0 || self.segments[k].t0 <= t) && (k + 1 == n || t < self.segments[k + 1].t0)
+        };
+        // A measured run's profile has a segment per sample (60 000 for a 1 rpm run), and the
+        // binary search over them was 14 % of its simulation: on a near-uniform grid the
+        // proportional guess is the segment or a neighbour of it.
+        let (first, last) = (self.segments[0].t0, self.segments[n - 1].t0);
+        let guess = if last > first && t.is_finite() {
+            (((t - first) / (last - first)) * (n - 1) as f64).clamp(0.0, (n - 1) as f64) as usize
+        } else {
+            0
+        };
+        let k = [guess, guess + 1, guess.saturating_sub(1)]
+            .into_iter()
+            .find(|&k| k < n && holds(k))
+            .unwrap_or_else(|| {
+                self.segments
+                    .partition_point(|s| s.t0 <= t)
+                    .saturating_sub(1)
+            });
         (k, &self.segments[k])
     }
 

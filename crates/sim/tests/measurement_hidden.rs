@@ -1,4 +1,4 @@
-//! Hidden effects: a synthetic campaign (Table 1 conditions, shortened; 200 Hz; noise) made
+//! Hidden effects: a synthetic campaign (Table 1 conditions, shortened; 500 Hz; noise) made
 //! by the model with an effect switched on at a magnitude drawn from a seed; `diagnose` must
 //! name it first and `fit --with` it must cut the RMS torque error ≥ 5× and to within 1.5× the
 //! noise. Effects outside the library must not be named with confidence. The sweep over every
@@ -11,11 +11,12 @@ use hydrosteer_sim::measurement::campaign::Campaign;
 use hydrosteer_sim::measurement::channel::Channel;
 use hydrosteer_sim::measurement::diagnose::{Confidence, DiagnoseOptions, diagnose};
 use hydrosteer_sim::measurement::errors::rms;
-use hydrosteer_sim::measurement::fit::{FitOptions, fit};
+use hydrosteer_sim::measurement::fit::{FitOptions, fit, tightened};
+use hydrosteer_sim::measurement::residuals::Evaluator;
 use hydrosteer_sim::measurement::synthetic_campaign::{
     Spec, generate, hidden_effects, library, write_campaign,
 };
-use hydrosteer_sim::model::Model;
+use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::rig::Rig;
 
 const SEED: u64 = 20261213;
@@ -157,8 +158,10 @@ fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
     );
 }
 
+// Measured 2026-12-19 01:30 UTC (2-core machine shared): 27 s (diagnose 11 s, fit 16 s); seed
+// 20261213 draws compliance: named alone (medium), fit 0.3184 -> 0.0144 N·m (22×, 1.44× the
+// noise; the true model scores 1.64× on these data); 0.0339 N·m (3.4×) on 2026-12-14.
 #[test]
-#[ignore = "fails, measured 2026-12-14 04:05 UTC on the shipped baseline.toml (f0236d6e) and rotary_valve.csv (214b8d87), idle machine: 21 s (diagnose 15 s, fit 6 s); seed 20261213 draws compliance: named alone (medium, 99 % explained, chi2/n 151 left, no second cause), fit cuts torque RMS 0.3167 -> 0.0339 N·m (9.3×, meets the 5×) but 3.4× the 0.01 noise (limit 1.5×), against a true-model floor of 2.06× (the_true_model_on_its_own_data_is_at_noise_level); on the LS-LG candidate valve (not shipped) 0.3150 -> 0.0193 N·m"]
 fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     let rig = rig();
     let lib = library();
@@ -169,7 +172,7 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
 }
 
 #[test]
-#[ignore = "sweep over the whole library (minutes): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 6 of 8 fail (4 min): measured 2026-12-19 01:30 UTC, pass: leakage, compliance; fail the 1.5× noise: spring_asymmetry 0.0576, pressure_friction 0.0335 N·m; not named: stiction (ranked first, 41 % explained by the mean-value search), viscous_drag and flow_torque (nothing left to explain after the baseline fit: their imprints are 1.9× and 1.35× the noise); backlash named (high) and fitted to 1.29× the noise, but its imprint (4.9× the noise) cannot be cut 5×: cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -189,6 +192,47 @@ fn every_effect_of_the_library() {
         }
     }
     assert!(failures.is_empty(), "failed: {failures:?}");
+}
+
+/// The search on the mean-value orbit model, anchored on the model as given, names the hidden
+/// effect alone, and the second round starts from the first effect's refit: the residual it
+/// has to explain is what that refit left on the model as given, not what the first baseline
+/// fit left (the bug of 2026-12-18: round two started at χ²/n 15.3 instead of 5.4 on Table 2).
+#[test]
+fn mean_value_search_names_the_effect_and_round_two_starts_from_the_refit() {
+    let rig = rig();
+    let (truth, set) = hidden_effects(&rig.model, &["compliance"], SEED).unwrap();
+    let (c, _dir) = campaign(&rig, &truth, &quick(SEED), None);
+    let opts = DiagnoseOptions::default();
+    assert_eq!(opts.search_orbit, Some(OrbitModel::MeanValue));
+    let tight = tightened(&c, opts.fit.solver_rtol);
+    let ev = Evaluator::new(&tight, Some(false), opts.fit.max_points);
+    let r = ev
+        .residuals_many(std::slice::from_ref(&truth))
+        .unwrap()
+        .remove(0);
+    let chi2_truth = r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64;
+    let t = std::time::Instant::now();
+    let d = diagnose(&c, &rig.model, opts).unwrap();
+    println!(
+        "hidden {set:?}: {:.1} s, named {:?} ({}), χ²/n on the model as given {:.2} → {:.2} → {:.2} (truth {chi2_truth:.2})",
+        t.elapsed().as_secs_f64(),
+        d.named,
+        d.confidence.label(),
+        d.chi2_initial,
+        d.chi2_baseline,
+        d.chi2_as_given,
+    );
+    assert_eq!(d.named, vec!["compliance".to_string()]);
+    assert!(d.confidence > Confidence::None);
+    // this campaign leaves χ²/n above 2 after compliance, so a second round runs
+    assert_eq!(d.rounds.len(), 2, "{:?}", d.reasons);
+    let start = d.rounds[1].rss / d.n as f64;
+    assert!(
+        (start - d.chi2_as_given).abs() < 1e-9 * start,
+        "round two explains χ²/n {start} against the refit's {}",
+        d.chi2_as_given
+    );
 }
 
 #[test]
@@ -215,7 +259,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-14 03:18 UTC with the prescribed column drive (release, 2-core machine at load 7): 150 s (diagnose 61 s, fit 88 s, 397 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes fitted within 0.7-3.6 % of the truth, but column viscous friction driven to its 0 bound and torque RMS 0.4297 -> 0.0500 N·m (8.6×) is 5.0× the 0.01 noise (limit 1.5×); the true-model floor on this campaign was not measured"]
+#[ignore = "fails and slow, measured 2026-12-19 01:30 UTC (2-core machine shared): diagnose 22 s, fit 46 s (297 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 1.2-5.9 % of the truth, column viscous friction on its 0 bound, torque RMS 0.4247 -> 0.0503 N·m (8.4×) is 5.0× the 0.01 noise (limit 1.5×); the true model's own floor on this campaign is 4.2× (a start off the spring's equilibrium, spool-sleeve friction chatter at 150 bar: examples/floor_study.rs)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
@@ -227,7 +271,7 @@ fn two_hidden_effects_are_both_named() {
 /// (the hidden effect of the seed switched on), leaves a torque error at the noise level. The
 /// hidden-effect targets (1.5× the noise after a fit) need this floor well below them.
 #[test]
-#[ignore = "fails, measured 2026-12-14 03:53 UTC on the shipped baseline.toml (sha256 f0236d6e) and rotary_valve.csv (214b8d87): the true model scores torque RMS 0.0206 N·m = 2.06× the noise; on the LS-LG candidate valve (baseline c059d00f, table 91312557) 0.0185 N·m = 1.85× (0.0175 = 1.75× on the model of 03:01: steady 0.0155, hold 0.025, ramp 0.027, reversal 0.019) with the measured angle smoothed at 35 Hz and the model torque low-passed alike (docs/measurement.md, Limits); 1 s"]
+#[ignore = "fails, measured 2026-12-19 01:30 UTC: the true model scores torque RMS 0.0164 N·m = 1.64× the noise (steady 0.0143, hold 0.0221, ramp 0.0271, reversal 0.0227; 2.28× before the truth was integrated at rtol 1e-6 and J·α kept out of the low-pass); what is left is the true torque above the 35 Hz cut-off (0.0093 N·m, 3/4 of it within 30 ms of the profile corners) and the angle noise through J·α (examples/floor_study.rs); 1 s"]
 fn the_true_model_on_its_own_data_is_at_noise_level() {
     let rig = rig();
     let lib = library();

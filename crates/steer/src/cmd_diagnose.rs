@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use hydrosteer_sim::measurement::campaign::Campaign;
 use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose, expected_signature};
 use hydrosteer_sim::measurement::fit::Fitted;
-use hydrosteer_sim::model::Model;
+use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::output::write_text_atomic;
 
 /// Arguments of `steer diagnose`.
@@ -26,6 +26,11 @@ pub struct Args {
     /// Most samples per run and channel in the residual.
     #[arg(long, default_value_t = 300)]
     pub max_points: usize,
+    /// Orbit-motor model of the search: "mean-value" (6–7× cheaper evaluations, anchored on
+    /// the model as given; it can miss effects the chamber dynamics shape, such as stiction)
+    /// or "as-model" (the model file's own, e.g. chambers): docs/measurement.md.
+    #[arg(long, default_value = "mean-value")]
+    pub search_orbit: String,
 }
 
 /// A fitted parameter as JSON, in its display unit.
@@ -45,6 +50,13 @@ pub fn run(args: Args) -> Result<(), String> {
     let model = Model::load(&args.model).map_err(|e| e.to_string())?;
     let mut opts = DiagnoseOptions::default();
     opts.fit.max_points = args.max_points;
+    opts.search_orbit = match args.search_orbit.as_str() {
+        "as-model" => None,
+        other => Some(
+            OrbitModel::parse(other)
+                .map_err(|e| format!("--search-orbit: {e}, or \"as-model\""))?,
+        ),
+    };
     let d = diagnose(&campaign, &model, opts).map_err(|e| e.to_string())?;
     let mut csv = String::from(
         "round,included,rank,effect,explained_screen,explained_refit,chi2_per_n_after,delta_bic,model_evaluations,seconds,signature,expected_signature\n",
@@ -77,7 +89,12 @@ pub fn run(args: Args) -> Result<(), String> {
         "confidence": d.confidence.label(),
         "reasons": d.reasons,
         "residual_entries": d.n,
-        "chi2_per_n": { "model_as_given": d.chi2_initial, "after_baseline_fit": d.chi2_baseline },
+        "search_orbit_model": d.search_orbit.map_or("as-model", |o| o.name()),
+        "chi2_per_n": {
+            "model_as_given": d.chi2_initial,
+            "after_baseline_fit": d.chi2_baseline,
+            "with_named_effects": d.chi2_as_given,
+        },
         "baseline_fit": d.baseline.iter().map(fitted_json).collect::<Vec<_>>(),
         "rounds": d.rounds.iter().map(|r| serde_json::json!({
             "included": r.included,

@@ -126,3 +126,56 @@ fn bad_input_is_one_message_and_no_output() {
     ]);
     assert!(!o.status.success());
 }
+
+#[test]
+fn diagnose_on_table2_names_spring_asymmetry_and_writes_its_outputs() {
+    if !repo().join("areas/rotary_valve.csv").is_file() {
+        panic!("areas/ tables missing: generate them with flowareas (README)");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let model = repo().join("sim/models/baseline.toml");
+    let args = |out: &Path, orbit: &str| -> Vec<String> {
+        [
+            "diagnose",
+            c.to_str().unwrap(),
+            "--model",
+            model.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--search-orbit",
+            orbit,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    // an unknown orbit model: one message, non-zero exit, nothing written
+    let bad = dir.path().join("bad");
+    let a = args(&bad, "chamber");
+    let o = steer(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("--search-orbit") && err.contains("as-model"),
+        "{err}"
+    );
+    assert!(!bad.exists());
+    let out = dir.path().join("diag");
+    let a = args(&out, "mean-value");
+    let o = steer(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for f in ["diagnosis.json", "candidates.csv", "model.toml"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["search_orbit_model"], "mean-value");
+    assert_eq!(json["named"][0], "spring_asymmetry", "{err}");
+    // the decisions are on the model as given: its χ²/n after the named effect is reported
+    let after = json["chi2_per_n"]["with_named_effects"].as_f64().unwrap();
+    let before = json["chi2_per_n"]["after_baseline_fit"].as_f64().unwrap();
+    assert!(after < 0.5 * before, "χ²/n {before} → {after}");
+}

@@ -11,7 +11,15 @@
 //! the baseline's. (3) Refit (Levenberg–Marquardt, baseline + candidate) the best screened
 //! candidates, since the effects are nonlinear; the refitted fraction replaces the screened
 //! one. (4) If the best candidate leaves residual well above the noise, repeat once with it
-//! included, to find a second missing effect.
+//! included, to find a second missing effect; its model is the first effect's refit, baseline
+//! parameters included.
+//!
+//! The search (baseline fit, screen, refits, second round) may run with the rig's orbit
+//! motors on the mean-value model ([`DiagnoseOptions::search_orbit`], the default): one
+//! evaluation then costs 6–7× less. Its residuals carry the model as given's discrepancy
+//! from it as a constant correction, re-measured with the model as given after the baseline
+//! fit and after the first named effect, and every decision on the level of the residual
+//! (nothing to explain, a second round, the confidence) is taken on the model as given.
 //!
 //! Confidence. The residuals are weighted by the noise, so a residual at noise level has a
 //! χ²/n of 1. A candidate explains the residual when it removes at least half of it and its
@@ -31,7 +39,7 @@ use crate::measurement::lsq;
 use crate::measurement::parameters::{self, Free};
 use crate::measurement::regime::Direction;
 use crate::measurement::residuals::{Evaluator, Label};
-use crate::model::Model;
+use crate::model::{Model, OrbitModel};
 
 /// What each effect is expected to leave in the data (physics.md section 4).
 pub fn expected_signature(name: &str) -> &'static str {
@@ -61,15 +69,22 @@ pub struct DiagnoseOptions {
     pub refit_iterations: u64,
     /// Search for a second effect when the first leaves χ²/n above this.
     pub second_round_chi2: f64,
+    /// Orbit model of the search (default `Some(OrbitModel::MeanValue)`: 6–7× cheaper
+    /// evaluations, anchored on the model as given; `None`: as the model file says;
+    /// docs/measurement.md compares them).
+    pub search_orbit: Option<OrbitModel>,
 }
 
 impl Default for DiagnoseOptions {
     fn default() -> Self {
+        let mut fit = FitOptions::default();
+        fit.lsq.secant_updates = 3;
         Self {
-            fit: FitOptions::default(),
+            fit,
             refit: 2,
             refit_iterations: 10,
             second_round_chi2: 2.0,
+            search_orbit: Some(OrbitModel::MeanValue),
         }
     }
 }
@@ -117,6 +132,12 @@ pub struct Candidate {
     pub evaluations: usize,
     /// Wall time spent on it (s); the screen's batch is shared out by evaluations.
     pub seconds: f64,
+    /// Baseline parameters as refitted with the candidate (the screen's linear estimate if
+    /// not refitted).
+    pub baseline: Vec<Fitted>,
+    /// Weighted residual and Jacobian columns (baseline, then the candidate's parameters;
+    /// normalised) at the refit (empty if not refitted).
+    pub jacobian: (Vec<f64>, Vec<Vec<f64>>),
 }
 
 impl Candidate {
@@ -144,10 +165,15 @@ pub struct Diagnosis {
     pub baseline: Vec<Fitted>,
     /// Residual entries.
     pub n: usize,
-    /// χ²/n of the model as given, and after the baseline fit.
+    /// χ²/n of the model as given.
     pub chi2_initial: f64,
-    /// After the baseline fit.
+    /// After the baseline fit, on the model as given (its own orbit models).
     pub chi2_baseline: f64,
+    /// Of [`Diagnosis::model`] (the named effects at their refitted values), on the model as
+    /// given.
+    pub chi2_as_given: f64,
+    /// Orbit model of the search (`None`: the model's own).
+    pub search_orbit: Option<OrbitModel>,
     /// The rounds (one, or two when a second effect is sought).
     pub rounds: Vec<Round>,
     /// Named causes, in order (empty when none explains).
@@ -215,6 +241,88 @@ struct Screen {
     cols: Vec<Vec<f64>>,
 }
 
+/// The screen's linear estimate of parameters `params` (coefficients in typical scales),
+/// kept inside their bounds.
+fn linear_estimate(params: &[Free], coef: &[f64]) -> Vec<Fitted> {
+    params
+        .iter()
+        .zip(coef)
+        .map(|(p, c)| Fitted {
+            free: p.clone(),
+            value: (p.value + c * p.scale).clamp(p.lower, p.upper),
+            sigma: f64::NAN,
+            at_bound: false,
+        })
+        .collect()
+}
+
+/// The search's evaluator re-anchored on the model as given at one point: `m` (a search
+/// model) is evaluated with the orbit models of `given`, and the correction of `current` is
+/// replaced so that the search's residual there, `r_search` (as `current` returned it),
+/// becomes the model as given's. Returns χ²/n of the model as given at `m`, the re-anchored
+/// evaluator and the residual there. Without a separate search model, nothing is evaluated.
+fn anchored<'a>(
+    current: &Evaluator<'a>,
+    m: &Model,
+    given: &Model,
+    r_search: Vec<f64>,
+) -> Result<(f64, Evaluator<'a>, Vec<f64>), SimError> {
+    if m.orbits
+        .iter()
+        .zip(&given.orbits)
+        .all(|(a, b)| a.model == b.model)
+    {
+        return Ok((chi2(&r_search), current.clone(), r_search));
+    }
+    let mut m = m.clone();
+    for (o, g) in m.orbits.iter_mut().zip(&given.orbits) {
+        o.model = g.model;
+    }
+    let r_given = current
+        .residuals_uncorrected(std::slice::from_ref(&m))?
+        .remove(0);
+    let old = current.correction.as_deref();
+    let correction = r_given
+        .iter()
+        .zip(&r_search)
+        .enumerate()
+        .map(|(i, (g, s))| g - (s - old.map_or(0.0, |c| c[i])))
+        .collect();
+    let mut ev = current.clone();
+    ev.correction = Some(correction);
+    Ok((chi2(&r_given), ev, r_given))
+}
+
+/// The residual of candidate `c` at its values (`m`): its refit's, or one evaluation if it
+/// was not refitted.
+fn residual_of(evaluator: &Evaluator, c: &Candidate, m: &Model) -> Result<Vec<f64>, SimError> {
+    if c.jacobian.0.is_empty() {
+        Ok(evaluator.residuals_many(std::slice::from_ref(m))?.remove(0))
+    } else {
+        Ok(c.jacobian.0.clone())
+    }
+}
+
+/// `model` with the candidate switched on and its refit's values (baseline and effects).
+fn refitted(model: &Model, c: &Candidate) -> Result<Model, SimError> {
+    let mut m = model.clone();
+    m.effects
+        .switch_on(&c.name)
+        .map_err(SimError::Calibration)?;
+    let all: Vec<&Fitted> = c.baseline.iter().chain(&c.parameters).collect();
+    for f in &all {
+        if let Some((effect, _)) = f.free.key.split_once('.')
+            && !m.effects.is_on(effect)
+            && Effects::available().iter().any(|(e, _)| *e == effect)
+        {
+            m.effects.switch_on(effect).map_err(SimError::Calibration)?;
+        }
+    }
+    let free: Vec<Free> = all.iter().map(|f| f.free.clone()).collect();
+    let values: Vec<f64> = all.iter().map(|f| f.value).collect();
+    parameters::apply(&m, &free, &values).map_err(SimError::Calibration)
+}
+
 /// Screen + refit of every candidate not yet in `model`, against residual `r0` of `model`
 /// whose baseline sensitivities are `base_cols`.
 #[allow(clippy::too_many_arguments)]
@@ -277,7 +385,7 @@ fn round(
     let mut candidates: Vec<Candidate> = Vec::new();
     for s in &screens {
         let mut active: Vec<usize> = (0..s.params.len()).collect();
-        let (coef, rss) = loop {
+        let (coef, base_coef, rss) = loop {
             let mut cols: Vec<Vec<f64>> = base_cols.to_vec();
             cols.extend(active.iter().map(|&j| s.cols[j].clone()));
             let (c, rss) = lsq::project(r0, &cols);
@@ -296,7 +404,7 @@ fn round(
                 for (k, j) in active.iter().enumerate() {
                     full[*j] = c[base_cols.len() + k];
                 }
-                break (full, rss);
+                break (full, c[..base_cols.len()].to_vec(), rss);
             }
             active.retain(|j| !crossing.contains(j));
         };
@@ -313,20 +421,12 @@ fn round(
             rss,
             delta_bic: Criteria::of_rss(rss, criteria0.n, criteria0.k + s.params.len()).bic
                 - criteria0.bic,
-            parameters: s
-                .params
-                .iter()
-                .zip(&coef)
-                .map(|(p, c)| Fitted {
-                    free: p.clone(),
-                    value: (p.value + c * p.scale).clamp(p.lower, p.upper),
-                    sigma: f64::NAN,
-                    at_bound: false,
-                })
-                .collect(),
+            parameters: linear_estimate(&s.params, &coef),
             signature: signature(&evaluator.labels, &d),
             evaluations: n_probe,
             seconds: probe_seconds * n_probe as f64 / total_probes as f64,
+            baseline: linear_estimate(base_params, &base_coef),
+            jacobian: (Vec::new(), Vec::new()),
         });
     }
     candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
@@ -358,13 +458,12 @@ fn round(
             params: params.clone(),
         };
         // start from the screen's estimate of the magnitudes
-        let mut z0 = vec![0.0; base_params.len()];
-        z0.extend(
-            candidates[k]
-                .parameters
-                .iter()
-                .map(|f| (f.value - f.free.value) / f.free.scale),
-        );
+        let z0: Vec<f64> = candidates[k]
+            .baseline
+            .iter()
+            .chain(&candidates[k].parameters)
+            .map(|f| (f.value - f.free.value) / f.free.scale)
+            .collect();
         let mut lsq_opts = opts.fit.lsq;
         lsq_opts.max_iterations = opts.refit_iterations;
         let sol = lsq::solve(&family, z0, lsq_opts)?;
@@ -375,14 +474,17 @@ fn round(
             lsq::jacobian(&family, &sol.z, lsq_opts.fd_step)?.1,
         );
         let fitted = uncertainties(&params, &sol.z, &sol.residual, &cols);
+        let evaluations = sol.evaluations + cols.len() + 1;
         let c = &mut candidates[k];
         c.refitted = Some(((rss0 - rss) / rss0.max(1e-300)).clamp(0.0, 1.0));
         c.rss = rss;
         c.delta_bic = Criteria::of_rss(rss, criteria0.n, params.len()).bic - criteria0.bic;
         let d: Vec<f64> = sol.residual.iter().zip(r0).map(|(a, b)| a - b).collect();
         c.signature = signature(&evaluator.labels, &d);
+        c.baseline = fitted[..base_params.len()].to_vec();
         c.parameters = fitted.into_iter().skip(base_params.len()).collect();
-        c.evaluations += sol.evaluations + cols.len() + 1;
+        c.evaluations += evaluations;
+        c.jacobian = (sol.residual, cols);
         c.seconds += t.elapsed().as_secs_f64();
         candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
     }
@@ -401,44 +503,73 @@ pub fn diagnose(
 ) -> Result<Diagnosis, SimError> {
     let t_all = Instant::now();
     let campaign = &*crate::measurement::fit::tightened(campaign, opts.fit.solver_rtol);
-    let evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
-    if evaluator.is_empty() {
+    let given_evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
+    if given_evaluator.is_empty() {
         return Err(SimError::Calibration(
             "every run is held out: nothing to diagnose".into(),
         ));
     }
-    let n = evaluator.len();
+    let n = given_evaluator.len();
+    let search_model = match opts.search_orbit {
+        Some(orbit) => {
+            let mut m = model.clone();
+            m.set_orbit_model(orbit);
+            m
+        }
+        None => model.clone(),
+    };
     // 1. baseline fit
     let t = Instant::now();
-    let base_params = parameters::baseline(model);
+    let initial = given_evaluator
+        .residuals_uncorrected(std::slice::from_ref(model))?
+        .remove(0);
+    let chi2_initial = chi2(&initial);
+    // The search model's residuals carry the model as given's discrepancy from it as a
+    // constant correction, measured where the search stands (an additive correction, as in
+    // multi-fidelity optimisation): the candidates are then ranked against the residual of
+    // the model as given, with the search model's sensitivities. Without it the search
+    // model's own misfit hides small effects: a hidden stiction explained 18 % of the
+    // mean-value model's residual (41 % with the correction, 84 % with the chamber model).
+    let start_search = given_evaluator
+        .residuals_uncorrected(std::slice::from_ref(&search_model))?
+        .remove(0);
+    let (_, evaluator, _) = anchored(&given_evaluator, &search_model, model, start_search)?;
+    let base_params = parameters::baseline(&search_model);
     let family = Family {
         evaluator: &evaluator,
-        model,
+        model: &search_model,
         params: base_params.clone(),
     };
-    let initial = evaluator
-        .residuals_many(std::slice::from_ref(model))?
-        .remove(0);
     let sol = lsq::solve(&family, vec![0.0; base_params.len()], opts.fit.lsq)?;
     let (r_b, base_cols) = lsq::jacobian(&family, &sol.z, opts.fit.lsq.fd_step)?;
     let baseline = uncertainties(&base_params, &sol.z, &r_b, &base_cols);
     let fitted_model = family.model_at(&sol.z)?;
     // re-centre the baseline parameters on the fitted values for the candidates
     let base_params = parameters::baseline(&fitted_model);
+    // whether the residual is at noise level is decided on the model as given
+    let (chi2_baseline, evaluator, r_b) = anchored(&evaluator, &fitted_model, model, r_b)?;
     let baseline_seconds = t.elapsed().as_secs_f64();
-    let chi2_baseline = chi2(&r_b);
     let crit_b = Criteria::of(&r_b, base_params.len());
 
     let mut rounds = Vec::new();
     let mut named = Vec::new();
     let mut reasons = Vec::new();
+    let mut chi2_named = chi2_initial.min(chi2_baseline);
     let confidence;
     let statement;
-    if chi2_baseline <= 1.5 {
+    // the search's baseline fit is not the model as given's: keep whichever is closer
+    let given_is_closer = chi2_initial < chi2_baseline;
+    if chi2_initial.min(chi2_baseline) <= 1.5 {
         confidence = Confidence::None;
-        statement = format!(
-            "after fitting the baseline the residual is at noise level (χ²/n = {chi2_baseline:.2}): there is nothing for a candidate effect to explain"
-        );
+        statement = if given_is_closer {
+            format!(
+                "the model as given is at noise level (χ²/n = {chi2_initial:.2}): there is nothing for a candidate effect to explain"
+            )
+        } else {
+            format!(
+                "after fitting the baseline the residual is at noise level (χ²/n = {chi2_baseline:.2}): there is nothing for a candidate effect to explain"
+            )
+        };
         reasons.push(statement.clone());
     } else {
         let r1 = round(
@@ -486,6 +617,19 @@ pub fn diagnose(
             rounds.push(r1);
         } else {
             named.push(best.name.clone());
+            // as for the baseline, the level left is judged on the model as given, and the
+            // second round's search is anchored there
+            let chi2_1_search = chi2_1;
+            let best_model = refitted(&fitted_model, &best)?;
+            let r_best = residual_of(&evaluator, &best, &best_model)?;
+            let (chi2_1, evaluator2, r_best) = anchored(&evaluator, &best_model, model, r_best)?;
+            chi2_named = chi2_1;
+            if chi2_1 != chi2_1_search {
+                reasons.push(format!(
+                    "{} leaves χ²/n {chi2_1_search:.2} in the search, {chi2_1:.2} on the model as given",
+                    best.name
+                ));
+            }
             let to_noise = chi2_1 <= opts.second_round_chi2;
             let clear = left_ratio >= 2.0;
             let mut second_round = None;
@@ -494,28 +638,29 @@ pub fn diagnose(
                     "{} leaves χ²/n = {chi2_1:.2}, above {:.1}: looking for a second effect",
                     best.name, opts.second_round_chi2
                 ));
-                // the best candidate's refitted model is the model of round two
-                let mut m = fitted_model.clone();
-                m.effects
-                    .switch_on(&best.name)
-                    .map_err(SimError::Calibration)?;
-                for p in &best.parameters {
-                    m.effects
-                        .set_parameter(&p.free.key, p.value)
-                        .map_err(SimError::Calibration)?;
-                }
-                let mut params2 = base_params.clone();
+                // the best candidate's refit, its baseline values included, is the model of
+                // round two: from the first baseline fit's friction the round would start far
+                // above the refit's residual, and its candidates would be credited with
+                // recovering that friction
+                let m = best_model;
+                let mut params2 = parameters::baseline(&m);
                 params2.extend(parameters::effects(&m));
                 let fam2 = Family {
-                    evaluator: &evaluator,
+                    evaluator: &evaluator2,
                     model: &m,
                     params: params2.clone(),
                 };
-                let (r2, cols2) =
-                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], opts.fit.lsq.fd_step)?;
+                // the refit's last Jacobian is at this point, in these parameters and scales
+                // (a constant correction does not change it)
+                let cols2 = if best.jacobian.1.len() == params2.len() {
+                    best.jacobian.1.clone()
+                } else {
+                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], opts.fit.lsq.fd_step)?.1
+                };
+                let r2 = r_best;
                 let crit2 = Criteria::of(&r2, params2.len());
                 let rd = round(
-                    &evaluator,
+                    &evaluator2,
                     &m,
                     std::slice::from_ref(&best.name),
                     &r2,
@@ -534,6 +679,9 @@ pub fn diagnose(
                         b2.delta_bic
                     ));
                     named.push(b2.name.clone());
+                    let b2_model = refitted(&m, b2)?;
+                    let r_b2 = residual_of(&evaluator2, b2, &b2_model)?;
+                    chi2_named = anchored(&evaluator2, &b2_model, model, r_b2)?.0;
                 } else {
                     reasons.push(format!(
                         "with {} included no second candidate explains the rest (best {} at {:.1} %)",
@@ -577,30 +725,41 @@ pub fn diagnose(
             rounds.extend(second_round);
         }
     }
-    // the model with the named effects at their refitted values
-    let mut out_model = fitted_model.clone();
-    for (k, name) in named.iter().enumerate() {
-        if let Some(c) = rounds
+    // the model with the named effects at their refitted values: the last named effect's
+    // refit holds the baseline and every effect named before it
+    let mut out_model = if named.is_empty() && given_is_closer {
+        model.clone()
+    } else {
+        fitted_model.clone()
+    };
+    if let Some((k, name)) = named.iter().enumerate().next_back()
+        && let Some(c) = rounds
             .get(k)
             .and_then(|r| r.candidates.iter().find(|c| &c.name == name))
-        {
-            out_model
-                .effects
-                .switch_on(name)
-                .map_err(SimError::Calibration)?;
-            for p in &c.parameters {
-                out_model
-                    .effects
-                    .set_parameter(&p.free.key, p.value)
-                    .map_err(SimError::Calibration)?;
-            }
-        }
+    {
+        out_model = refitted(&fitted_model, c)?;
+    }
+    // back to the orbit models of the model as given, and its χ²/n there
+    for (o, given) in out_model.orbits.iter_mut().zip(&model.orbits) {
+        o.model = given.model;
+    }
+    if opts.search_orbit.is_some() {
+        reasons.push(format!(
+            "searched with the orbit motors as {} models; χ²/n on the model as given: {:.2} after the baseline fit, {chi2_named:.2} with the named effects",
+            search_model
+                .orbits
+                .first()
+                .map_or("given", |o| o.model.name()),
+            chi2_baseline
+        ));
     }
     Ok(Diagnosis {
         baseline,
         n,
-        chi2_initial: chi2(&initial),
+        chi2_initial,
         chi2_baseline,
+        chi2_as_given: chi2_named,
+        search_orbit: opts.search_orbit,
         rounds,
         named,
         confidence,

@@ -15,6 +15,14 @@
 //! overshoots and the undamped solver stopped after a few iterations far from the minimum.
 //! The solver stops when the actual and predicted relative reductions of the cost are below
 //! `tolerance`, or after about `max_iterations` Jacobians' worth of residual evaluations.
+//!
+//! Secant updates (`secant_updates` > 0): between forward-difference Jacobians, the Jacobian
+//! of an iteration is the previous one with Broyden's rank-one update along the step taken,
+//! J ← J + (Δr − J s) sᵀ / (sᵀ s), one evaluation per iteration instead of n + 1 (the
+//! "secant version" of Levenberg–Marquardt in Madsen, Nielsen & Tingleff, *Methods for
+//! non-linear least squares problems*, 2004, §3.4). A forward difference is taken again after
+//! `secant_updates` updates in a row, or as soon as the update's linear model mispredicted
+//! the change of the residual over the step by more than half of it.
 
 use std::cell::{Cell, RefCell};
 
@@ -47,6 +55,11 @@ pub struct Options {
     /// Stop when a step lowers the cost ‖r‖² (actually and as predicted) by less than this
     /// fraction of it.
     pub tolerance: f64,
+    /// Broyden updates of the Jacobian in a row between forward differences (0: a forward
+    /// difference at every iteration).
+    pub secant_updates: usize,
+    /// Restarts from a probe one unit inside a bound the solution holds (see [`solve`]).
+    pub bound_restarts: usize,
 }
 
 impl Default for Options {
@@ -56,6 +69,8 @@ impl Default for Options {
             fd_step: 0.05,
             ridge: 1e-6,
             tolerance: 1e-3,
+            secant_updates: 0,
+            bound_restarts: 1,
         }
     }
 }
@@ -85,6 +100,38 @@ struct Adapter<'a, R: Residuals> {
     error: RefCell<Option<SimError>>,
     evaluations: Cell<usize>,
     jacobians: Cell<u64>,
+    secant: RefCell<Option<Secant>>,
+}
+
+/// The last Jacobian (without the ridge rows), the point and residual it belongs to, and how
+/// many secant updates it has had since its forward difference.
+struct Secant {
+    z: Vec<f64>,
+    r: Vec<f64>,
+    j: DMatrix<f64>,
+    updates: usize,
+}
+
+impl Secant {
+    /// Broyden's update to `(z, r)`, if the previous linear model predicted the change of the
+    /// residual over the step within half of it; `None` asks for a forward difference.
+    fn update(&mut self, z: &[f64], r: &[f64]) -> Option<()> {
+        let s = DVector::from_iterator(z.len(), z.iter().zip(&self.z).map(|(a, b)| a - b));
+        let ss = s.dot(&s);
+        if ss == 0.0 {
+            return None;
+        }
+        let dr = DVector::from_iterator(r.len(), r.iter().zip(&self.r).map(|(a, b)| a - b));
+        let miss = &dr - &self.j * &s;
+        if miss.norm() > 0.5 * dr.norm() {
+            return None;
+        }
+        self.j += &miss * s.transpose() / ss;
+        self.z = z.to_vec();
+        self.r = r.to_vec();
+        self.updates += 1;
+        Some(())
+    }
 }
 
 impl<R: Residuals> Adapter<'_, R> {
@@ -149,10 +196,30 @@ impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
         self.jacobians.set(self.jacobians.get() + 1);
         let r = self.residual.as_ref()?;
         let (n, m, h) = (self.z.len(), r.len(), self.opts.fd_step);
+        let w = self.opts.ridge.sqrt();
+        let with_ridge = |j: &DMatrix<f64>| {
+            DMatrix::from_fn(m + n, n, |i, k| {
+                if i < m {
+                    j[(i, k)]
+                } else if i - m == k {
+                    w
+                } else {
+                    0.0
+                }
+            })
+        };
+        let mut secant = self.secant.borrow_mut();
+        if let Some(sec) = secant.as_mut()
+            && sec.updates < self.opts.secant_updates
+            && sec.update(&self.z, r).is_some()
+        {
+            return Some(with_ridge(&sec.j));
+        }
+        // forward differences, backward where a forward step would leave the bounds
         // forward differences, backward where a forward step would leave the bounds
         let steps: Vec<f64> = (0..n)
-            .map(|j| {
-                if self.z[j] + h > self.bounds[j].1 {
+            .map(|k| {
+                if self.z[k] + h > self.bounds[k].1 {
                     -h
                 } else {
                     h
@@ -160,35 +227,100 @@ impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
             })
             .collect();
         let points: Vec<Vec<f64>> = (0..n)
-            .map(|j| {
+            .map(|k| {
                 let mut q = self.z.clone();
-                q[j] += steps[j];
+                q[k] += steps[k];
                 q
             })
             .collect();
         let rp = self.evaluate(&points)?;
-        let w = self.opts.ridge.sqrt();
-        Some(DMatrix::from_fn(m + n, n, |i, j| {
-            if i < m {
-                (rp[j][i] - r[i]) / steps[j]
-            } else if i - m == j {
-                w
-            } else {
-                0.0
-            }
-        }))
+        let j = DMatrix::from_fn(m, n, |i, k| (rp[k][i] - r[i]) / steps[k]);
+        let full = with_ridge(&j);
+        if self.opts.secant_updates > 0 {
+            *secant = Some(Secant {
+                z: self.z.clone(),
+                r: r.clone(),
+                j,
+                updates: 0,
+            });
+        }
+        Some(full)
     }
 }
 
 /// Minimise ‖r(z)‖² + ridge·‖z‖² from `z0` (projected onto the problem's bounds).
+///
+/// Then, up to `bound_restarts` times: every unknown the solution holds on a bound is probed
+/// one unit (one typical scale) inside it, all probes in one batch; if the best probe lowers
+/// the cost by more than `10 · tolerance` of it, the solver starts again from there. Several
+/// effects have no slope at a zero magnitude (air, backlash, a capacitance that another one
+/// stands in for), so a step that lands on the bound stays there: the hidden compliance of
+/// the tests ended with its supply part at 0 and χ²/n 9.5 against the truth's 5.8.
 pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<Solution, SimError> {
     let n = z0.len();
     let bounds = problem
         .bounds()
         .unwrap_or_else(|| vec![(f64::NEG_INFINITY, f64::INFINITY); n]);
+    let mut best = minimize(problem, &bounds, z0, opts)?;
+    let cost = |r: &[f64], z: &[f64]| {
+        r.iter().map(|x| x * x).sum::<f64>() + opts.ridge * z.iter().map(|x| x * x).sum::<f64>()
+    };
+    for _ in 0..opts.bound_restarts {
+        let probes: Vec<Vec<f64>> = (0..n)
+            .filter_map(|j| {
+                let (lo, hi) = bounds[j];
+                let inward = if best.z[j] <= lo {
+                    1.0
+                } else if best.z[j] >= hi {
+                    -1.0
+                } else {
+                    return None;
+                };
+                let mut q = best.z.clone();
+                q[j] = (q[j] + inward).clamp(lo, hi);
+                Some(q)
+            })
+            .collect();
+        if probes.is_empty() {
+            break;
+        }
+        let r = problem.evaluate(&probes)?;
+        best.evaluations += probes.len();
+        let current = cost(&best.residual, &best.z);
+        let Some((k, c)) = r
+            .iter()
+            .zip(&probes)
+            .map(|(r, z)| cost(r, z))
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            break;
+        };
+        if c >= current * (1.0 - 10.0 * opts.tolerance) {
+            break;
+        }
+        let again = minimize(problem, &bounds, probes[k].clone(), opts)?;
+        let (iterations, evaluations) = (best.iterations, best.evaluations);
+        if cost(&again.residual, &again.z) < current {
+            best = again;
+        }
+        best.iterations += iterations;
+        best.evaluations += evaluations;
+    }
+    Ok(best)
+}
+
+/// One Levenberg–Marquardt run from `z0`.
+fn minimize<R: Residuals>(
+    problem: &R,
+    bounds: &[(f64, f64)],
+    z0: Vec<f64>,
+    opts: Options,
+) -> Result<Solution, SimError> {
+    let n = z0.len();
     let mut adapter = Adapter {
         problem,
-        bounds,
+        bounds: bounds.to_vec(),
         opts,
         z: Vec::new(),
         residual: None,
@@ -196,6 +328,7 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
         error: RefCell::new(None),
         evaluations: Cell::new(0),
         jacobians: Cell::new(0),
+        secant: RefCell::new(None),
     };
     adapter.set_params(&DVector::from_column_slice(&z0));
     if n > 0 && adapter.error.borrow().is_none() {
@@ -327,6 +460,8 @@ mod tests {
             fd_step: 1e-7,
             ridge: 0.0,
             tolerance: 1e-12,
+            secant_updates: 0,
+            bound_restarts: 0,
         };
         let sol = solve(&Rosenbrock, vec![-1.2, 1.0], opts).unwrap();
         assert!(
@@ -335,6 +470,87 @@ mod tests {
             sol.z,
             sol.iterations
         );
+    }
+
+    /// Exponential decay y = 2 e^{−1.5 t} + small deterministic wiggle, fitted by a e^{b t}
+    /// from (1, 0).
+    struct Decay;
+
+    impl Residuals for Decay {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points
+                .iter()
+                .map(|z| {
+                    (0..40)
+                        .map(|i| {
+                            let t = i as f64 * 0.05;
+                            let y = 2.0 * (-1.5 * t).exp() + 1e-3 * (7.0 * t).sin();
+                            z[0] * (z[1] * t).exp() - y
+                        })
+                        .collect()
+                })
+                .collect())
+        }
+    }
+
+    #[test]
+    fn secant_updates_reach_the_same_minimum_with_fewer_evaluations() {
+        let opts = |secant_updates| Options {
+            max_iterations: 100,
+            fd_step: 1e-6,
+            ridge: 0.0,
+            tolerance: 1e-10,
+            secant_updates,
+            bound_restarts: 0,
+        };
+        let fd = solve(&Decay, vec![1.0, 0.0], opts(0)).unwrap();
+        let secant = solve(&Decay, vec![1.0, 0.0], opts(4)).unwrap();
+        let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+        println!(
+            "forward differences: z {:?}, {} evaluations; secant: z {:?}, {} evaluations",
+            fd.z, fd.evaluations, secant.z, secant.evaluations
+        );
+        for sol in [&fd, &secant] {
+            assert!((sol.z[0] - 2.0).abs() < 1e-3 && (sol.z[1] + 1.5).abs() < 1e-3);
+        }
+        assert!(cost(&secant.residual) <= cost(&fd.residual) * (1.0 + 1e-6));
+        assert!(
+            secant.evaluations < fd.evaluations,
+            "secant {} against {} evaluations",
+            secant.evaluations,
+            fd.evaluations
+        );
+    }
+
+    /// r = max(z − 0.5, 0)² − 1 on [0, 10]: flat from the bound z = 0 to 0.5 (like a backlash
+    /// or an air volume below what the data can see), minimum at z = 1.5.
+    struct FlatAtBound;
+
+    impl Residuals for FlatAtBound {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points
+                .iter()
+                .map(|z| vec![(z[0] - 0.5).max(0.0).powi(2) - 1.0])
+                .collect())
+        }
+        fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+            Some(vec![(0.0, 10.0)])
+        }
+    }
+
+    #[test]
+    fn a_solution_stuck_on_a_flat_bound_is_restarted_inside() {
+        let opts = |bound_restarts| Options {
+            bound_restarts,
+            ridge: 0.0,
+            fd_step: 1e-6,
+            ..Options::default()
+        };
+        let stuck = solve(&FlatAtBound, vec![0.0], opts(0)).unwrap();
+        assert_eq!(stuck.z, vec![0.0]);
+        let restarted = solve(&FlatAtBound, vec![0.0], opts(1)).unwrap();
+        assert!((restarted.z[0] - 1.5).abs() < 1e-3, "{:?}", restarted.z);
+        assert!(restarted.evaluations > stuck.evaluations);
     }
 
     #[test]

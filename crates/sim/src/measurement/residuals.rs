@@ -71,6 +71,9 @@ pub struct Evaluator<'a> {
     pub samples: BTreeMap<usize, Vec<usize>>,
     /// One label per residual entry.
     pub labels: Vec<Label>,
+    /// Added to every weighted residual of [`Evaluator::residuals_many`]: the discrepancy
+    /// between the model as given and a cheaper one standing in for it (diagnose's search).
+    pub correction: Option<Vec<f64>>,
 }
 
 /// Nominal speed label of a plateau speed: rpm to 2 significant figures.
@@ -188,6 +191,7 @@ impl<'a> Evaluator<'a> {
             items,
             samples,
             labels,
+            correction: None,
         }
     }
 
@@ -264,8 +268,21 @@ impl<'a> Evaluator<'a> {
             .collect()
     }
 
-    /// Weighted residuals for each model.
+    /// Weighted residuals for each model, plus [`Evaluator::correction`] if set.
     pub fn residuals_many(&self, models: &[Model]) -> Result<Vec<Vec<f64>>, SimError> {
+        let mut r = self.residuals_uncorrected(models)?;
+        if let Some(c) = &self.correction {
+            for v in &mut r {
+                for (x, d) in v.iter_mut().zip(c) {
+                    *x += d;
+                }
+            }
+        }
+        Ok(r)
+    }
+
+    /// Weighted residuals of each model, without [`Evaluator::correction`].
+    pub fn residuals_uncorrected(&self, models: &[Model]) -> Result<Vec<Vec<f64>>, SimError> {
         Ok(self
             .simulate_many(models)?
             .iter()

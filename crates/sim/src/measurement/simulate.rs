@@ -90,11 +90,15 @@ pub fn simulate_run(
         .iter()
         .map(|c| (*c, Vec::with_capacity(times.len())))
         .collect();
+    // the inertia torque J·α of the smoothed motion at each sample (N·m), kept out of the
+    // torque's low-pass below
+    let mut inertia = Vec::with_capacity(times.len());
     for (t, x) in times.iter().zip(&states) {
         let d = system.diagnostics(x, *t);
         for c in &outputs {
             dense.get_mut(c).unwrap().push(c.simulated(&system, x, &d));
         }
+        inertia.push(system.model.column.inertia * system.command_acceleration(*t));
     }
     // The driver torque of a prescribed motion holds every fast spool-torque transient (orbit
     // commutation), because the column is taken to follow the smoothed angle exactly. The real
@@ -102,10 +106,24 @@ pub fn simulate_run(
     // less than the encoder's noise, so the measured torque does not show them and the motion
     // that would cancel them is not known above the smoother's cut-off. The model's torque is
     // therefore compared in the band the motion is known in: low-passed by the same smoother.
-    // (Measured on the true model's own data: torque RMS 3.3× the noise unfiltered, 1.73×
-    // filtered at the angle's 35 Hz, 1.9× at 25 or 50 Hz, 2.2× at 70 Hz.)
+    // Only the torques of the spool side are: the inertia torque J·α is already that of the
+    // smoothed motion, band-limited by the angle's smoother, and filtering it again would
+    // attenuate the measured motion's own acceleration twice (to 0.52 instead of 0.72 of it at
+    // 30 Hz). To first order this is the torque of the column motion that best fits the
+    // measured angle when the rig motor's torque, not the column's angle, is taken to vary
+    // smoothly: with ψ'' = T_spool/J and W the smoother (uniform samples),
+    // J·(W(θ + ψ))'' = J·(Wθ)'' + W(T_spool).
+    // (Measured with examples/floor_study.rs on the true model's own quick campaign, seed
+    // 20261213, truth integrated at rtol 1e-6, model at 1e-4: torque RMS 1.76× the noise with
+    // J·α filtered twice, 1.59× once; 35 Hz stays the best cut-off for it: 1.80× at 30 Hz,
+    // 1.62× at 40, 1.75× at 45, 1.96× at 50. Filtering twice is best at 45–50 Hz, 1.63×.)
     if let Some(tq) = dense.get_mut(&Channel::SwTorque) {
-        *tq = low_pass(&times, tq, Smoothing::default());
+        let spool_side: Vec<f64> = tq.iter().zip(&inertia).map(|(t, j)| t - j).collect();
+        *tq = low_pass(&times, &spool_side, Smoothing::default())
+            .iter()
+            .zip(&inertia)
+            .map(|(s, j)| s + j)
+            .collect();
     }
     let channels: BTreeMap<Channel, Vec<f64>> = dense
         .into_iter()

@@ -176,9 +176,21 @@ pub fn library() -> Vec<&'static str> {
     Effects::available().iter().map(|(n, _)| *n).collect()
 }
 
+/// Relative tolerance the truth is integrated at (or the rig's, if tighter).
+///
+/// A rig's sensors read the physical motion and torque, with no integration error; the
+/// generator's only departures from the truth must be the stated noise. At the rig file's
+/// rtol 1e-3 the truth's torque departs from its converged value (rtol 1e-7) by 0.0032 N·m
+/// RMS at 50 bar and 0.0129 N·m RMS at 150 bar (0.18 N·m at worst, where the return stroke
+/// reaches the relief), i.e. up to 1.3× the torque sensor's noise; at 1e-6 it is converged
+/// (the true model's floor is the same at 1e-6 and 1e-7). Cost on the quick test campaign
+/// (10 rpm, 50 and 150 bar, 90°): ≈ 0.2 CPU-s more.
+pub const TRUTH_RTOL: f64 = 1e-6;
+
 /// Simulate every (relief, speed) of `spec` with `truth` on the rig's relief valves and
-/// solver, sampled and noised; `perturb(time, clean angle deg, channel, value)` may alter a
-/// clean value before the noise (an effect outside the library, for tests).
+/// solver (at [`TRUTH_RTOL`] at most), sampled and noised; `perturb(time, clean angle deg,
+/// channel, value)` may alter a clean value before the noise (an effect outside the library,
+/// for tests).
 pub fn generate(
     rig: &Rig,
     truth: &Model,
@@ -203,13 +215,10 @@ pub fn generate(
             let n = (t_end / dt).floor() as usize + 1;
             let times: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
             let x0 = system.initial_state();
-            let (states, _) = integrate(
-                &system,
-                &x0,
-                &system.profile.breakpoints(),
-                &times,
-                &rig.solver,
-            )?;
+            let mut solver = rig.solver;
+            solver.rtol = solver.rtol.min(TRUTH_RTOL);
+            let (states, _) =
+                integrate(&system, &x0, &system.profile.breakpoints(), &times, &solver)?;
             let mut rng = Rng::new(spec.seed.wrapping_mul(1000).wrapping_add(k as u64));
             let mut channels = std::collections::BTreeMap::new();
             let mut all = vec![Channel::SwAngle];
