@@ -1,4 +1,4 @@
-//! Issue 8 noise-floor study (helper experiment, not shipped): the true model on its own
+//! The noise floor of model against measurement: the true model on its own
 //! synthetic campaign (quick spec of tests/measurement_hidden.rs), with the truth's internal
 //! states kept, so the model's torque error can be split into noise, model mismatch and
 //! components.

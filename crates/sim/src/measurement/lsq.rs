@@ -300,12 +300,16 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
             break;
         }
         let again = minimize(problem, &bounds, probes[k].clone(), opts)?;
-        let (iterations, evaluations) = (best.iterations, best.evaluations);
+        // every run's work counts, whichever point is kept
+        let (iterations, evaluations) = (
+            best.iterations + again.iterations,
+            best.evaluations + again.evaluations,
+        );
         if cost(&again.residual, &again.z) < current {
             best = again;
         }
-        best.iterations += iterations;
-        best.evaluations += evaluations;
+        best.iterations = iterations;
+        best.evaluations = evaluations;
     }
     Ok(best)
 }
