@@ -256,6 +256,14 @@ fn linear_estimate(params: &[Free], coef: &[f64]) -> Vec<Fitted> {
         .collect()
 }
 
+/// Whether two models have their orbit sets modelled alike.
+fn same_orbits(a: &Model, b: &Model) -> bool {
+    a.orbits
+        .iter()
+        .zip(&b.orbits)
+        .all(|(x, y)| x.model == y.model)
+}
+
 /// The search's evaluator re-anchored on the model as given at one point: `m` (a search
 /// model) is evaluated with the orbit models of `given`, and the correction of `current` is
 /// replaced so that the search's residual there, `r_search` (as `current` returned it),
@@ -267,11 +275,7 @@ fn anchored<'a>(
     given: &Model,
     r_search: Vec<f64>,
 ) -> Result<(f64, Evaluator<'a>, Vec<f64>), SimError> {
-    if m.orbits
-        .iter()
-        .zip(&given.orbits)
-        .all(|(a, b)| a.model == b.model)
-    {
+    if same_orbits(m, given) {
         return Ok((chi2(&r_search), current.clone(), r_search));
     }
     let mut m = m.clone();
@@ -503,13 +507,13 @@ pub fn diagnose(
 ) -> Result<Diagnosis, SimError> {
     let t_all = Instant::now();
     let campaign = &*crate::measurement::fit::tightened(campaign, opts.fit.solver_rtol);
-    let given_evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
-    if given_evaluator.is_empty() {
+    let mut evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
+    if evaluator.is_empty() {
         return Err(SimError::Calibration(
             "every run is held out: nothing to diagnose".into(),
         ));
     }
-    let n = given_evaluator.len();
+    let n = evaluator.len();
     let search_model = match opts.search_orbit {
         Some(orbit) => {
             let mut m = model.clone();
@@ -520,7 +524,7 @@ pub fn diagnose(
     };
     // 1. baseline fit
     let t = Instant::now();
-    let initial = given_evaluator
+    let initial = evaluator
         .residuals_uncorrected(std::slice::from_ref(model))?
         .remove(0);
     let chi2_initial = chi2(&initial);
@@ -530,10 +534,18 @@ pub fn diagnose(
     // the model as given, with the search model's sensitivities. Without it the search
     // model's own misfit hides small effects: a hidden stiction explained 18 % of the
     // mean-value model's residual (41 % with the correction, 84 % with the chamber model).
-    let start_search = given_evaluator
-        .residuals_uncorrected(std::slice::from_ref(&search_model))?
-        .remove(0);
-    let (_, evaluator, _) = anchored(&given_evaluator, &search_model, model, start_search)?;
+    if !same_orbits(&search_model, model) {
+        let start_search = evaluator
+            .residuals_uncorrected(std::slice::from_ref(&search_model))?
+            .remove(0);
+        evaluator.correction = Some(
+            initial
+                .iter()
+                .zip(&start_search)
+                .map(|(g, s)| g - s)
+                .collect(),
+        );
+    }
     let base_params = parameters::baseline(&search_model);
     let family = Family {
         evaluator: &evaluator,
