@@ -1,6 +1,7 @@
 //! `diagnose` over the whole Table 1 campaign (7 reliefs × 4 speeds, one revolution each way,
 //! 500 Hz, synthetic with a hidden spring asymmetry): first the cost of one evaluation of the
-//! campaign (every run simulated once at diagnose's solver tolerance, serially, per speed),
+//! campaign (every run simulated once at diagnose's solver tolerance, serially, per speed,
+//! from the runs' commands computed beforehand as the evaluator holds them),
 //! for the model as given (chamber orbit motors) and for the search's model (mean-value),
 //! then the whole diagnosis: wall and CPU time in total, for the baseline fit and per
 //! candidate effect. Target: under 60 s on the 2-core development machine.
@@ -16,7 +17,7 @@ use hydrosteer_sim::measurement::campaign::Campaign;
 use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose};
 use hydrosteer_sim::measurement::fit::tightened;
 use hydrosteer_sim::measurement::residuals::Evaluator;
-use hydrosteer_sim::measurement::simulate::simulate_run;
+use hydrosteer_sim::measurement::simulate::{RunCommand, simulate_run_with};
 use hydrosteer_sim::measurement::synthetic_campaign::{
     Spec, generate, hidden_effects, write_campaign,
 };
@@ -78,6 +79,8 @@ fn main() {
     let ev = Evaluator::new(&tight, Some(false), opts.fit.max_points);
     let mut search_model = rig.model.clone();
     search_model.set_orbit_model(hydrosteer_sim::model::OrbitModel::MeanValue);
+    // each run's command once, as the evaluator holds it
+    let commands: Vec<RunCommand> = tight.runs.iter().map(RunCommand::of).collect();
     for (label, model) in [
         ("model as given", &rig.model),
         ("mean-value model", &search_model),
@@ -87,7 +90,8 @@ fn main() {
         let c0 = cpu_seconds();
         for (i, run) in tight.runs.iter().enumerate() {
             let t = Instant::now();
-            let sim = simulate_run(&tight.rig, model, run, &ev.samples[&i]).unwrap();
+            let sim =
+                simulate_run_with(&tight.rig, model, run, &ev.samples[&i], &commands[i]).unwrap();
             let s = t.elapsed().as_secs_f64();
             one_eval += s;
             let speed = run.name.rsplit('_').next().unwrap_or("?").to_string();

@@ -213,6 +213,7 @@ fn main() {
         let mut x0 = msys.initial_state();
         x0[idx::COLUMN_ANGLE] = smoothed[0].0;
         x0[idx::SLEEVE_ANGLE] = smoothed[0].0;
+        x0[idx::SLEEVE_ANGLE] -= msys.centring_neutral(&x0);
         x0[idx::COLUMN_SPEED] = smoothed[0].1;
         x0[idx::SLEEVE_SPEED] = smoothed[0].1;
         let mut msolver = rig.solver;

@@ -445,8 +445,66 @@ impl System {
             let s = self.load_start;
             x[s..s + lidx::N].copy_from_slice(&tr.load.initial_state(p_pump));
             x[self.tractor_quadratures..].fill(0.0);
+        } else {
+            // on the rig the valve starts where it settles, not at δ = 0: with a spring whose
+            // zero is offset (the spring asymmetry effect) δ = 0 is up to 0.5 N·m of preload
+            // plus k·θ₀ away from it, and the start would be a transient of its own
+            x[idx::SLEEVE_ANGLE] -= self.centring_neutral(&x);
         }
         x
+    }
+
+    /// The valve deflection δ = spool − sleeve at which the spool–sleeve torques at rest
+    /// balance (leaf spring, pin stop and effects, every speed zero, the pressures of `x`):
+    /// where a valve left alone settles. Exactly 0 when they vanish at δ = 0 (the model's own
+    /// spring table, every effect off); otherwise found by bisection within the pin stop's
+    /// travel (twice the free travel, into the contact), and 0 if they do not change sign
+    /// there.
+    pub fn centring_neutral(&self, x: &[f64]) -> f64 {
+        let m = &self.model;
+        let mut p = [0.0; TANK + 1];
+        p[..TANK].copy_from_slice(&x[idx::PRESSURES..idx::PRESSURES + TANK]);
+        p[TANK] = m.tank.pressure;
+        let torque = |delta: f64| {
+            let mut fx = EffectOutputs::default();
+            if !m.effects.is_empty() {
+                let inputs = EffectInputs {
+                    t: 0.0,
+                    delta,
+                    rate: 0.0,
+                    column_speed: 0.0,
+                    sleeve_angle: x[idx::SLEEVE_ANGLE],
+                    sleeve_speed: 0.0,
+                    p: &p,
+                    model: m,
+                };
+                m.effects.apply(&inputs, &mut fx);
+            }
+            m.spring.torque(delta) + m.pin.torque(delta, 0.0) + fx.spool_sleeve_torque
+        };
+        let t0 = torque(0.0);
+        if t0 == 0.0 {
+            return 0.0;
+        }
+        // the torque rises with δ; bracket the zero on the side it lies, into the pin's contact
+        let reach = 2.0 * m.pin.max_angle;
+        let (mut lo, mut hi) = if t0 > 0.0 {
+            (-reach, 0.0)
+        } else {
+            (0.0, reach)
+        };
+        if torque(lo) > 0.0 || torque(hi) < 0.0 {
+            return 0.0;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if torque(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
     }
 
     /// Names of the states, for error messages and dumps.
@@ -1128,6 +1186,44 @@ mod tests {
                     jv[i]
                 );
             }
+        }
+    }
+
+    /// The rig's start is where the valve settles: δ = 0 exactly for the model's own spring
+    /// (no change to any run without effects), the spring's zero θ₀ with the spring asymmetry's
+    /// offset (T_spring(δ − θ₀)(1 + r·tanh((δ − θ₀)/ε)) vanishes only there), on either side.
+    #[test]
+    fn the_rig_starts_where_the_valve_settles() {
+        let (rig, _dir) = rig();
+        let case = Case {
+            relief: 100e5,
+            speed: 0.5,
+        };
+        let sys = rig.system(&rig.model, case).unwrap();
+        let x = sys.initial_state();
+        assert_eq!(sys.centring_neutral(&x), 0.0);
+        assert_eq!(x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE], 0.0);
+        for offset_deg in [1.7, -3.2] {
+            let mut m = rig.model.clone();
+            m.effects.switch_on("spring_asymmetry").unwrap();
+            m.effects
+                .set_parameter("spring_asymmetry.offset", f64::to_radians(offset_deg))
+                .unwrap();
+            m.effects
+                .set_parameter("spring_asymmetry.stiffness_ratio", 0.2)
+                .unwrap();
+            let sys = rig.system(&m, case).unwrap();
+            let x = sys.initial_state();
+            let delta = x[idx::COLUMN_ANGLE] - x[idx::SLEEVE_ANGLE];
+            assert!(
+                (delta - offset_deg.to_radians()).abs() < 1e-12,
+                "start at δ = {}°, spring zero at {offset_deg}°",
+                delta.to_degrees()
+            );
+            // and it is at rest there: no spool–sleeve torque to move the sleeve
+            let mut dx = vec![0.0; sys.n];
+            sys.rhs_f64(&x, 0.0, &mut dx);
+            assert!(dx[idx::SLEEVE_SPEED].abs() < 1e-6, "{}", dx[idx::SLEEVE_SPEED]);
         }
     }
 }

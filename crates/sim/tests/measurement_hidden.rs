@@ -13,6 +13,7 @@ use hydrosteer_sim::measurement::diagnose::{Confidence, DiagnoseOptions, diagnos
 use hydrosteer_sim::measurement::errors::rms;
 use hydrosteer_sim::measurement::fit::{FitOptions, fit, tightened};
 use hydrosteer_sim::measurement::residuals::Evaluator;
+use hydrosteer_sim::measurement::simulate::simulate_run;
 use hydrosteer_sim::measurement::synthetic_campaign::{
     Spec, generate, hidden_effects, library, write_campaign,
 };
@@ -172,7 +173,7 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 6 of 8 fail (4 min): measured 2026-12-19 01:30 UTC, pass: leakage, compliance; fail the 1.5× noise: spring_asymmetry 0.0576, pressure_friction 0.0335 N·m; not named: stiction (ranked first, 41 % explained by the mean-value search), viscous_drag and flow_torque (nothing left to explain after the baseline fit: their imprints are 1.9× and 1.35× the noise); backlash named (high) and fitted to 1.29× the noise, but its imprint (4.9× the noise) cannot be cut 5×: cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 5 of 8 fail (70 s): measured 2026-12-19 06:50 UTC, pass: leakage, compliance, spring_asymmetry (0.6517 -> 0.0133 N·m since the rig starts at the valve's rest angle); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, 41 % explained by the mean-value search), viscous_drag and flow_torque (nothing left to explain after the baseline fit: their imprints are 1.9× and 1.35× the noise); backlash named (high) and fitted to 1.29× the noise, but its imprint (4.9× the noise) cannot be cut 5×: cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -259,7 +260,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-19 01:30 UTC (2-core machine shared): diagnose 22 s, fit 46 s (297 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 1.2-5.9 % of the truth, column viscous friction on its 0 bound, torque RMS 0.4247 -> 0.0503 N·m (8.4×) is 5.0× the 0.01 noise (limit 1.5×); the true model's own floor on this campaign is 4.2× (a start off the spring's equilibrium, spool-sleeve friction chatter at 150 bar: examples/floor_study.rs)"]
+#[ignore = "fails and slow, measured 2026-12-19 06:50 UTC: diagnose 10 s, fit 10 s (156 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 0.03-6.1 % of the truth, torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
@@ -300,6 +301,46 @@ fn the_true_model_on_its_own_data_is_at_noise_level() {
         overall <= 1.2 * spec.noise.torque_nm,
         "true model torque RMS {overall:.4} N·m above 1.2× the noise {}",
         spec.noise.torque_nm
+    );
+}
+
+/// The torque's low-pass is computed over a window around each sample asked for: at every
+/// 150th sample (and the last; windows 101 samples wide, so they do not merge) it must equal,
+/// there, the low-pass over every sample of the run. The solver's steps do not depend on the
+/// samples (dense output), so what is left is the windows' ends, 5e-7 of the signal by the
+/// smoother's decay (src/measurement/simulate.rs). Measured: 1.0e-6 N·m on a 1.14 N·m peak.
+#[test]
+fn torque_at_a_few_samples_is_the_whole_runs_low_pass_there() {
+    let rig = rig();
+    let spec = quick(seed());
+    let (c, _dir) = campaign(&rig, &rig.model, &spec, None);
+    let run = &c.runs[1];
+    let n = run.data.time.len();
+    let all: Vec<usize> = (0..n).collect();
+    // ending on the run's last sample, as `all` does: the solver stops at the last sample
+    let mut some: Vec<usize> = (0..n - 1).step_by(150).collect();
+    some.push(n - 1);
+    let whole = simulate_run(&c.rig, &rig.model, run, &all).unwrap();
+    let few = simulate_run(&c.rig, &rig.model, run, &some).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut peak: f64 = 0.0;
+    for channel in whole.channels.keys() {
+        let (w, f) = (&whole.channels[channel], &few.channels[channel]);
+        assert_eq!(f.len(), some.len(), "{channel}");
+        for (j, &k) in some.iter().enumerate() {
+            if *channel == Channel::SwTorque {
+                worst = worst.max((w[k] - f[j]).abs());
+                peak = peak.max(w[k].abs());
+            } else {
+                assert_eq!(w[k], f[j], "{channel} at sample {k}");
+            }
+        }
+    }
+    println!("torque: worst difference {worst:.2e} N·m, peak {peak:.3} N·m");
+    assert!(peak > 0.5, "the run has a torque to compare ({peak} N·m)");
+    assert!(
+        worst <= 2e-6 * peak,
+        "windowed torque differs by {worst:.2e} N·m (peak {peak:.3} N·m)"
     );
 }
 

@@ -15,10 +15,9 @@ use rayon::prelude::*;
 use crate::error::SimError;
 use crate::measurement::campaign::Campaign;
 use crate::measurement::channel::Channel;
-use crate::measurement::command::{Smoothing, smooth};
 use crate::measurement::noise;
 use crate::measurement::regime::{Direction, Phase, classify, plateau_speed};
-use crate::measurement::simulate::{simulate_row, simulate_run};
+use crate::measurement::simulate::{RunCommand, simulate_row, simulate_run_with};
 use crate::model::Model;
 
 /// Simulated values of one item, by (channel, sample, direction).
@@ -74,6 +73,8 @@ pub struct Evaluator<'a> {
     /// Added to every weighted residual of [`Evaluator::residuals_many`]: the discrepancy
     /// between the model as given and a cheaper one standing in for it (diagnose's search).
     pub correction: Option<Vec<f64>>,
+    /// Each simulated run's command, computed once.
+    commands: BTreeMap<usize, RunCommand>,
 }
 
 /// Nominal speed label of a plateau speed: rpm to 2 significant figures.
@@ -120,6 +121,7 @@ impl<'a> Evaluator<'a> {
         }
         let mut items = Vec::new();
         let mut samples = BTreeMap::new();
+        let mut commands = BTreeMap::new();
         let mut labels = Vec::new();
         for (i, run) in campaign.runs.iter().enumerate() {
             if !keep(run.held_out) {
@@ -129,13 +131,9 @@ impl<'a> Evaluator<'a> {
             let n = run.data.time.len();
             let stride = n.div_ceil(max_points.max(1)).max(1);
             let idx: Vec<usize> = (0..n).step_by(stride).collect();
-            let cmd = smooth(
-                &run.data.time,
-                run.data.get(Channel::SwAngle).unwrap(),
-                Smoothing::default(),
-            );
-            let regimes = classify(&cmd);
-            let speed_rpm = rpm_label(plateau_speed(&cmd));
+            let command = RunCommand::of(run);
+            let regimes = classify(&command.smoothed);
+            let speed_rpm = rpm_label(plateau_speed(&command.smoothed));
             for c in run.data.outputs() {
                 let values = run.data.get(c).unwrap();
                 for &k in &idx {
@@ -156,6 +154,7 @@ impl<'a> Evaluator<'a> {
                 }
             }
             samples.insert(i, idx);
+            commands.insert(i, command);
         }
         for (s, summary) in campaign.summaries.iter().enumerate() {
             if !keep(summary.held_out) {
@@ -192,6 +191,7 @@ impl<'a> Evaluator<'a> {
             samples,
             labels,
             correction: None,
+            commands,
         }
     }
 
@@ -218,7 +218,13 @@ impl<'a> Evaluator<'a> {
                 match self.items[i] {
                     Item::Run(r) => {
                         let run = &self.campaign.runs[r];
-                        let sim = simulate_run(rig, &models[m], run, &self.samples[&r])?;
+                        let sim = simulate_run_with(
+                            rig,
+                            &models[m],
+                            run,
+                            &self.samples[&r],
+                            &self.commands[&r],
+                        )?;
                         for (c, v) in &sim.channels {
                             for (k, x) in sim.samples.iter().zip(v) {
                                 out.insert((*c, *k, Direction::Still), *x);

@@ -8,6 +8,7 @@ use crate::measurement::campaign::{Run, Summary};
 use crate::measurement::channel::Channel;
 use crate::measurement::command::{Smoothing, command, low_pass};
 use crate::model::Model;
+use crate::profile::Profile;
 use crate::rig::{Case, Rig};
 use crate::solver::{SolverStats, integrate};
 use crate::system::{ColumnDrive, RigLoad, System, idx};
@@ -19,8 +20,6 @@ pub struct SimulatedRun {
     pub samples: Vec<usize>,
     /// Each output channel of the run (column unit) at those samples.
     pub channels: BTreeMap<Channel, Vec<f64>>,
-    /// Smoothed command (angle rad, speed rad/s) at every measured sample.
-    pub command: Vec<(f64, f64)>,
     /// Solver work.
     pub stats: SolverStats,
 }
@@ -42,14 +41,33 @@ fn with_supply(model: &Model, flow: Option<f64>) -> Model {
     m
 }
 
-/// The rig system a time series drives, with its smoothed command.
+/// A time series' command: the same for every model, so computed once by whoever simulates
+/// the run many times ([`crate::measurement::residuals::Evaluator`]; at 1 rpm it was a tenth of
+/// a run's cost).
+#[derive(Debug, Clone)]
+pub struct RunCommand {
+    /// The command profile through the smoothed angle.
+    pub profile: Profile,
+    /// Smoothed (angle rad, speed rad/s) at every measured sample.
+    pub smoothed: Vec<(f64, f64)>,
+}
+
+impl RunCommand {
+    /// The command of `run`'s measured angle.
+    pub fn of(run: &Run) -> Self {
+        let angle = run.data.get(Channel::SwAngle).expect("checked on reading");
+        let (profile, smoothed) = command(&run.data.time, angle, Smoothing::default());
+        Self { profile, smoothed }
+    }
+}
+
+/// The rig system a time series drives with its command.
 pub fn run_system(
     rig: &Rig,
     model: &Model,
     run: &Run,
-) -> Result<(System, Vec<(f64, f64)>), SimError> {
-    let angle = run.data.get(Channel::SwAngle).expect("checked on reading");
-    let (profile, smoothed) = command(&run.data.time, angle, Smoothing::default());
+    command: &RunCommand,
+) -> Result<System, SimError> {
     let valve = |cracking| crate::components::pressure_valve::PressureValve {
         cracking,
         gain: rig.relief_gain,
@@ -59,11 +77,42 @@ pub fn run_system(
         relief_l: valve(run.relief),
         relief_r: valve(run.relief),
     };
-    let mut system = System::new(with_supply(model, run.supply_flow), load, profile)?;
+    let mut system = System::new(
+        with_supply(model, run.supply_flow),
+        load,
+        command.profile.clone(),
+    )?;
     // the measured angle is the column's angle: the model is driven by it kinematically and
     // its torque is what the rig motor must apply (no model actuator chasing the measurement)
     system.drive = ColumnDrive::Prescribed;
-    Ok((system, smoothed))
+    Ok(system)
+}
+
+/// Half-width of the window the torque's low-pass is computed over around each sample asked
+/// for, in periods of the smoother's cut-off (3.5 / f_c: 0.1 s, 50 samples at 500 Hz and
+/// 35 Hz). The smoother's response to an impulse has fallen to 1.4e-6 of its peak 40 samples
+/// away and a window's ends move the value at its centre by 5e-7 of the signal at 50 (8e-5 at
+/// 2.0 / f_c), so each window gives the whole run's low-pass at its centre to that
+/// (`torque_at_a_few_samples_is_the_whole_runs_low_pass_there` in tests/measurement_hidden.rs:
+/// 1.0e-6 N·m). At 1 rpm (60 000 samples, 300 asked for) the torque, two thirds of such a
+/// run's cost when it was evaluated at every sample, is then evaluated at half of them.
+const LOW_PASS_HALF_WINDOW_PERIODS: f64 = 3.5;
+
+/// Contiguous index ranges (inclusive, increasing, disjoint) that hold every sample of
+/// `samples` with `half_width` seconds of `time` on each side, clipped to `..=last`.
+fn windows(time: &[f64], samples: &[usize], half_width: f64) -> Vec<(usize, usize)> {
+    let last = samples.last().copied().unwrap_or(0);
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for &k in samples {
+        let lo = time[..k].partition_point(|t| *t < time[k] - half_width);
+        let hi = k + time[k..=last].partition_point(|t| *t <= time[k] + half_width) - 1;
+        match out.last_mut() {
+            // overlapping or adjacent: one segment, so no end falls inside another's window
+            Some(seg) if lo <= seg.1 + 1 => seg.1 = seg.1.max(hi),
+            _ => out.push((lo, hi)),
+        }
+    }
+    out
 }
 
 /// Simulate a time series at the measured samples `samples` (indices, increasing).
@@ -73,32 +122,60 @@ pub fn simulate_run(
     run: &Run,
     samples: &[usize],
 ) -> Result<SimulatedRun, SimError> {
-    let (system, smoothed) = run_system(rig, model, run)?;
+    simulate_run_with(rig, model, run, samples, &RunCommand::of(run))
+}
+
+/// [`simulate_run`] with the run's command already computed.
+pub fn simulate_run_with(
+    rig: &Rig,
+    model: &Model,
+    run: &Run,
+    samples: &[usize],
+    command: &RunCommand,
+) -> Result<SimulatedRun, SimError> {
+    let system = run_system(rig, model, run, command)?;
+    let smoothed = &command.smoothed;
     let t0 = run.data.time[0];
-    let last = samples.last().copied().unwrap_or(0);
-    // every sample up to the last asked for: the torque is low-passed over all of them
-    let times: Vec<f64> = run.data.time[..=last].iter().map(|t| t - t0).collect();
+    let time: Vec<f64> = run.data.time.iter().map(|t| t - t0).collect();
+    let outputs = run.data.outputs();
+    let smoothing = Smoothing::default();
+    // the torque is low-passed over a window around each sample asked for; the other channels
+    // are needed at the samples only
+    let segments = if outputs.contains(&Channel::SwTorque) {
+        windows(
+            &time,
+            samples,
+            LOW_PASS_HALF_WINDOW_PERIODS / smoothing.cutoff,
+        )
+    } else {
+        samples.iter().map(|&k| (k, k)).collect()
+    };
+    let needed: Vec<usize> = segments.iter().flat_map(|&(a, b)| a..=b).collect();
+    let times: Vec<f64> = needed.iter().map(|&k| time[k]).collect();
     let mut x0 = system.initial_state();
     x0[idx::COLUMN_ANGLE] = smoothed[0].0;
+    // at rest where the valve settles (System::initial_state)
     x0[idx::SLEEVE_ANGLE] = smoothed[0].0;
+    x0[idx::SLEEVE_ANGLE] -= system.centring_neutral(&x0);
     x0[idx::COLUMN_SPEED] = smoothed[0].1;
     x0[idx::SLEEVE_SPEED] = smoothed[0].1;
     let t_end = *times.last().unwrap_or(&0.0);
     let (states, stats) = integrate(&system, &x0, &[t_end], &times, &rig.solver)?;
-    let outputs = run.data.outputs();
-    let mut dense: BTreeMap<Channel, Vec<f64>> = outputs
+    // states[position of sample k in `needed`]
+    let at = |k: usize| needed.partition_point(|&j| j < k);
+    let mut channels: BTreeMap<Channel, Vec<f64>> = outputs
         .iter()
-        .map(|c| (*c, Vec::with_capacity(times.len())))
+        .filter(|c| **c != Channel::SwTorque)
+        .map(|c| (*c, Vec::with_capacity(samples.len())))
         .collect();
-    // the inertia torque J·α of the smoothed motion at each sample (N·m), kept out of the
-    // torque's low-pass below
-    let mut inertia = Vec::with_capacity(times.len());
-    for (t, x) in times.iter().zip(&states) {
-        let d = system.diagnostics(x, *t);
-        for c in &outputs {
-            dense.get_mut(c).unwrap().push(c.simulated(&system, x, &d));
+    if !channels.is_empty() {
+        for &k in samples {
+            let (x, t) = (&states[at(k)], time[k]);
+            let d = system.diagnostics(x, t);
+            for (c, v) in channels.iter_mut() {
+                v.push(c.simulated(&system, x, &d));
+            }
         }
-        inertia.push(system.model.column.inertia * system.command_acceleration(*t));
     }
     // The driver torque of a prescribed motion holds every fast spool-torque transient (orbit
     // commutation), because the column is taken to follow the smoothed angle exactly. The real
@@ -117,22 +194,38 @@ pub fn simulate_run(
     // 20261213, truth integrated at rtol 1e-6, model at 1e-4: torque RMS 1.76× the noise with
     // J·α filtered twice, 1.59× once; 35 Hz stays the best cut-off for it: 1.80× at 30 Hz,
     // 1.62× at 40, 1.75× at 45, 1.96× at 50. Filtering twice is best at 45–50 Hz, 1.63×.)
-    if let Some(tq) = dense.get_mut(&Channel::SwTorque) {
-        let spool_side: Vec<f64> = tq.iter().zip(&inertia).map(|(t, j)| t - j).collect();
-        *tq = low_pass(&times, &spool_side, Smoothing::default())
-            .iter()
-            .zip(&inertia)
-            .map(|(s, j)| s + j)
-            .collect();
+    if outputs.contains(&Channel::SwTorque) {
+        let inertia = system.model.column.inertia;
+        let mut torque = Vec::with_capacity(samples.len());
+        let mut wanted = samples.iter().peekable();
+        let mut offset = 0;
+        for &(a, b) in &segments {
+            let n = b - a + 1;
+            let seg_times = &times[offset..offset + n];
+            let seg_states = &states[offset..offset + n];
+            let spool_side: Vec<f64> = seg_times
+                .iter()
+                .zip(seg_states)
+                .map(|(t, x)| {
+                    system.driver_torque(x, *t) - inertia * system.command_acceleration(*t)
+                })
+                .collect();
+            let filtered = low_pass(seg_times, &spool_side, smoothing);
+            while let Some(&&k) = wanted.peek() {
+                if k > b {
+                    break;
+                }
+                let t = time[k];
+                torque.push(filtered[k - a] + inertia * system.command_acceleration(t));
+                wanted.next();
+            }
+            offset += n;
+        }
+        channels.insert(Channel::SwTorque, torque);
     }
-    let channels: BTreeMap<Channel, Vec<f64>> = dense
-        .into_iter()
-        .map(|(c, v)| (c, samples.iter().map(|&k| v[k]).collect()))
-        .collect();
     Ok(SimulatedRun {
         samples: samples.to_vec(),
         channels,
-        command: smoothed,
         stats,
     })
 }
