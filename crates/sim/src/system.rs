@@ -1223,7 +1223,11 @@ mod tests {
             // and it is at rest there: no spool–sleeve torque to move the sleeve
             let mut dx = vec![0.0; sys.n];
             sys.rhs_f64(&x, 0.0, &mut dx);
-            assert!(dx[idx::SLEEVE_SPEED].abs() < 1e-6, "{}", dx[idx::SLEEVE_SPEED]);
+            assert!(
+                dx[idx::SLEEVE_SPEED].abs() < 1e-6,
+                "{}",
+                dx[idx::SLEEVE_SPEED]
+            );
         }
     }
 }

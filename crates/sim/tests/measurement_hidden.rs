@@ -15,7 +15,7 @@ use hydrosteer_sim::measurement::fit::{FitOptions, fit, tightened};
 use hydrosteer_sim::measurement::residuals::Evaluator;
 use hydrosteer_sim::measurement::simulate::simulate_run;
 use hydrosteer_sim::measurement::synthetic_campaign::{
-    Spec, generate, hidden_effects, library, write_campaign,
+    Spec, detectable_effects, generate, hidden_effects, library, write_campaign,
 };
 use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::rig::Rig;
@@ -67,6 +67,9 @@ fn quick(seed: u64) -> Spec {
     spec
 }
 
+/// Least imprint of a hidden effect on the test campaign, in torque noises.
+const IMPRINT_NOISES: f64 = 10.0;
+
 fn hidden(
     rig: &Rig,
     effects: &[&str],
@@ -74,8 +77,27 @@ fn hidden(
     do_fit: bool,
     perturb: Option<&Perturb>,
 ) -> Outcome {
-    let (truth, set) = hidden_effects(&rig.model, effects, seed).unwrap();
     let spec = quick(seed);
+    // magnitudes drawn from the seed, raised where needed to an imprint of 10× the torque
+    // noise: a 5× cut to 1.5× the noise needs more than 7.5× (detectable_effects)
+    let (truth, set, imprint) = if effects.is_empty() {
+        (rig.model.clone(), Vec::new(), 0.0)
+    } else {
+        detectable_effects(
+            rig,
+            &rig.model,
+            effects,
+            seed,
+            &spec,
+            IMPRINT_NOISES * spec.noise.torque_nm,
+        )
+        .map(|d| (d.truth, d.values, d.imprint_nm))
+        .unwrap()
+    };
+    println!(
+        "hidden {set:?}: imprint {imprint:.4} N·m ({:.1}× the noise)",
+        imprint / spec.noise.torque_nm
+    );
     let (c, _dir) = campaign(rig, &truth, &spec, perturb);
     let t = std::time::Instant::now();
     let d = diagnose(&c, &rig.model, DiagnoseOptions::default()).unwrap();
@@ -173,7 +195,7 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 5 of 8 fail (70 s): measured 2026-12-19 06:50 UTC, pass: leakage, compliance, spring_asymmetry (0.6517 -> 0.0133 N·m since the rig starts at the valve's rest angle); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, 41 % explained by the mean-value search), viscous_drag and flow_torque (nothing left to explain after the baseline fit: their imprints are 1.9× and 1.35× the noise); backlash named (high) and fitted to 1.29× the noise, but its imprint (4.9× the noise) cannot be cut 5×: cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 4 of 8 fail (90 s): measured 2026-12-19 06:40 UTC with magnitudes raised to an imprint of 10× the noise; pass: leakage, compliance, spring_asymmetry (0.6517 -> 0.0133 N·m), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, 43 % explained by the mean-value search), viscous_drag (best at 27 %; its column part is the baseline's viscous coefficient), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -260,7 +282,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-19 06:50 UTC: diagnose 10 s, fit 10 s (156 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 0.03-6.1 % of the truth, torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
+#[ignore = "fails and slow, measured 2026-12-19 06:15 UTC: diagnose 10 s, fit 10 s (156 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 0.03-6.1 % of the truth, torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
@@ -362,4 +384,56 @@ fn an_effect_outside_the_library_is_not_named_with_confidence() {
         "named {:?} with high confidence for a ripple outside the library",
         o.named
     );
+}
+
+/// A weak effect is raised, by one factor and inside its bounds, to the imprint asked; one
+/// already above it is kept as drawn.
+#[test]
+fn weak_effects_are_raised_to_the_imprint_asked_and_strong_ones_kept() {
+    let rig = rig();
+    let lib = library();
+    let k = lib.iter().position(|e| *e == "backlash").unwrap();
+    let seed = SEED + k as u64;
+    let spec = quick(seed);
+    let target = IMPRINT_NOISES * spec.noise.torque_nm;
+    let (_, drawn) = hidden_effects(&rig.model, &["backlash"], seed).unwrap();
+    let d = detectable_effects(&rig, &rig.model, &["backlash"], seed, &spec, target).unwrap();
+    println!(
+        "drawn {drawn:?} → {:?}: imprint {:.4} N·m",
+        d.values, d.imprint_nm
+    );
+    assert!(d.imprint_nm >= target, "{} < {target}", d.imprint_nm);
+    // not overshot by much: the steps aim 5 % over the target
+    assert!(d.imprint_nm < 1.5 * target, "{}", d.imprint_nm);
+    let mut on = rig.model.clone();
+    on.effects.switch_on("backlash").unwrap();
+    let params = on.effects.parameters();
+    let mut factors = Vec::new();
+    for ((key, v), (_, v0)) in d.values.iter().zip(&drawn) {
+        let p = params.iter().find(|p| &p.key == key).unwrap();
+        assert!(*v >= p.lower && *v <= p.upper, "{key} = {v} outside bounds");
+        if *v > p.lower && *v < p.upper {
+            factors.push((v - p.value) / (v0 - p.value));
+        }
+    }
+    assert!(factors.iter().all(|f| *f > 1.0), "{factors:?}");
+    assert!(
+        factors
+            .iter()
+            .all(|f| (f - factors[0]).abs() < 1e-9 * f.abs()),
+        "{factors:?}"
+    );
+    // compliance drawn from SEED leaves 32.9× the noise: kept as drawn
+    let (_, drawn) = hidden_effects(&rig.model, &["compliance"], SEED).unwrap();
+    let d = detectable_effects(
+        &rig,
+        &rig.model,
+        &["compliance"],
+        SEED,
+        &quick(SEED),
+        target,
+    )
+    .unwrap();
+    assert_eq!(d.values, drawn);
+    assert!(d.imprint_nm > 3.0 * target, "{}", d.imprint_nm);
 }

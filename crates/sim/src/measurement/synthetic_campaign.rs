@@ -171,6 +171,109 @@ pub fn hidden_effects(
     Ok((m, set))
 }
 
+/// A truth made by [`detectable_effects`].
+#[derive(Debug, Clone)]
+pub struct Detectable {
+    /// The model with the hidden effects on.
+    pub truth: Model,
+    /// The (key, SI value) of each hidden parameter.
+    pub values: Vec<(String, f64)>,
+    /// RMS of the noise-free steering torque's difference from the model as given, N·m.
+    pub imprint_nm: f64,
+}
+
+/// [`hidden_effects`] with the magnitudes raised, all by one factor and inside their bounds,
+/// until the effects' *imprint* on `spec`'s runs is at least `min_imprint` N·m: the RMS
+/// difference of the noise-free steering torque between the truth and `model`. Magnitudes that
+/// leave a larger imprint are kept as drawn.
+///
+/// Why: at 1.5–3 typical scales some effects leave an imprint of 1.35–4.9× the torque noise on
+/// the quick test campaign (flow torque, viscous drag, backlash), where no diagnosis can cut the
+/// error 5× and to 1.5× the noise, which together need an imprint above 7.5× the noise. A
+/// hidden-effect test needs an effect that can be seen; how large it is stays hidden.
+pub fn detectable_effects(
+    rig: &Rig,
+    model: &Model,
+    names: &[&str],
+    seed: u64,
+    spec: &Spec,
+    min_imprint: f64,
+) -> Result<Detectable, SimError> {
+    let (drawn, set) = hidden_effects(model, names, seed).map_err(SimError::Calibration)?;
+    let mut quiet = spec.clone();
+    quiet.noise = Noise {
+        angle_deg: 0.0,
+        torque_nm: 0.0,
+        pressure_bar: 0.0,
+    };
+    quiet.channels = vec![Channel::SwTorque];
+    let torque = |m: &Model| -> Result<Vec<f64>, SimError> {
+        Ok(generate(rig, m, &quiet, None)?
+            .into_iter()
+            .flat_map(|r| r.data.channels[&Channel::SwTorque].clone())
+            .collect())
+    };
+    let reference = torque(model)?;
+    let imprint = |m: &Model| -> Result<f64, SimError> {
+        let t = torque(m)?;
+        let n = t.len().min(reference.len()).max(1);
+        Ok((t
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt())
+    };
+    // the defaults the draw departs from, and the bounds
+    let mut on = model.clone();
+    for name in names {
+        on.effects.switch_on(name).map_err(SimError::Calibration)?;
+    }
+    let params: Vec<_> = on
+        .effects
+        .parameters()
+        .into_iter()
+        .filter(|p| set.iter().any(|(k, _)| *k == p.key))
+        .collect();
+    let scaled = |f: f64| -> Result<(Model, Vec<(String, f64)>), SimError> {
+        let mut m = drawn.clone();
+        let mut out = Vec::new();
+        for (p, (key, v)) in params.iter().zip(&set) {
+            let x = (p.value + f * (v - p.value)).clamp(p.lower, p.upper);
+            m.effects
+                .set_parameter(key, x)
+                .map_err(SimError::Calibration)?;
+            out.push((key.clone(), x));
+        }
+        Ok((m, out))
+    };
+    let mut factor = 1.0;
+    let (mut truth, mut values) = (drawn.clone(), set.clone());
+    let mut level = imprint(&truth)?;
+    // the imprint grows about in proportion to the magnitudes: a few proportional steps, 5 %
+    // over the target, up to the bounds
+    for _ in 0..6 {
+        if level >= min_imprint {
+            break;
+        }
+        let next = factor * 1.05 * min_imprint / level.max(1e-6 * min_imprint);
+        let (m, v) = scaled(next)?;
+        if v == values {
+            break; // every magnitude on its bound
+        }
+        factor = next;
+        level = imprint(&m)?;
+        truth = m;
+        values = v;
+    }
+    Ok(Detectable {
+        truth,
+        values,
+        imprint_nm: level,
+    })
+}
+
 /// Names of the effects in the library.
 pub fn library() -> Vec<&'static str> {
     Effects::available().iter().map(|(n, _)| *n).collect()
