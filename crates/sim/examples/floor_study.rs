@@ -10,7 +10,8 @@
 //! Hz), torque = lp (the whole torque low-passed, as before) | once (J·α of the smoothed motion
 //! kept out of the low-pass, as simulate.rs now) | none, orbit / truth_orbit = chamber | mean
 //! (model / truth), truth_rtol, model_rtol, dump = DIR (per-sample CSVs), seed, effects = a,b
-//! (default: the one the seed draws, as the floor test). Prints the
+//! (default: the one the seed draws, as the floor test), imprint = N (magnitudes raised to a
+//! torque imprint of N torque noises, as the hidden-effect tests: `detectable_effects`). Prints the
 //! torque RMS per phase as `vs measured/vs clean truth`, and checks that the shipped
 //! `simulate_run` on the same data gives the `once` variant.
 
@@ -19,7 +20,9 @@ use std::collections::BTreeMap;
 use hydrosteer_sim::components::pressure_valve::PressureValve;
 use hydrosteer_sim::measurement::command::{Smoothing, command, low_pass, smooth};
 use hydrosteer_sim::measurement::regime::classify;
-use hydrosteer_sim::measurement::synthetic_campaign::{Rng, Spec, hidden_effects, library};
+use hydrosteer_sim::measurement::synthetic_campaign::{
+    Rng, Spec, detectable_effects, hidden_effects, library,
+};
 use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::profile::Profile;
 use hydrosteer_sim::rig::{Case, Rig};
@@ -39,6 +42,7 @@ struct Opts {
     dump: Option<String>,
     seed: u64,
     effects: Vec<String>,
+    imprint: Option<f64>,
 }
 
 /// Column-side torque components at a state: spring, pin, spool–sleeve friction, column
@@ -78,6 +82,7 @@ fn main() {
         dump: None,
         seed: 20261213,
         effects: Vec::new(),
+        imprint: None,
     };
     for a in std::env::args().skip(1) {
         let (k, v) = a.split_once('=').expect("key=value");
@@ -94,6 +99,7 @@ fn main() {
             "dump" => o.dump = Some(v.into()),
             "seed" => o.seed = v.parse().unwrap(),
             "effects" => o.effects = v.split(',').map(String::from).collect(),
+            "imprint" => o.imprint = Some(v.parse().unwrap()),
             _ => panic!("unknown key {k}"),
         }
     }
@@ -105,12 +111,27 @@ fn main() {
     } else {
         o.effects.iter().map(String::as_str).collect()
     };
-    let (mut truth, set) = hidden_effects(&rig.model, &effects, o.seed).unwrap();
+    let mut spec = Spec::short(o.seed);
+    spec.speeds.truncate(1);
+    let (mut truth, set) = match o.imprint {
+        Some(noises) => {
+            let d = detectable_effects(
+                &rig,
+                &rig.model,
+                &effects,
+                o.seed,
+                &spec,
+                noises * spec.noise.torque_nm,
+            )
+            .unwrap();
+            eprintln!("imprint {:.4} N·m", d.imprint_nm);
+            (d.truth, d.values)
+        }
+        None => hidden_effects(&rig.model, &effects, o.seed).unwrap(),
+    };
     if o.truth_orbit == "mean" {
         truth.set_orbit_model(OrbitModel::MeanValue);
     }
-    let mut spec = Spec::short(o.seed);
-    spec.speeds.truncate(1);
     eprintln!("hidden {set:?}");
     let mut model: Model = truth.clone();
     if o.orbit == "mean" {

@@ -195,11 +195,19 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 4 of 8 fail (90 s): measured 2026-12-19 06:40 UTC with magnitudes raised to an imprint of 10× the noise; pass: leakage, compliance, spring_asymmetry (0.6517 -> 0.0133 N·m), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, 43 % explained by the mean-value search), viscous_drag (best at 27 %; its column part is the baseline's viscous coefficient), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 3 of 8 fail (about 100 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC with magnitudes raised to an imprint of 10× the noise; pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0268, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
+    // HYDROSTEER_EFFECTS=a,b runs only those (same seeds as in the whole sweep)
+    let only = std::env::var("HYDROSTEER_EFFECTS").ok();
     for (k, e) in library().iter().enumerate() {
+        if only
+            .as_ref()
+            .is_some_and(|o| !o.split(',').any(|x| x == *e))
+        {
+            continue;
+        }
         let o = hidden(&rig, &[e], seed() + k as u64, true, None);
         let ok = std::panic::catch_unwind(|| check_named_and_fitted(&o, &[e]));
         println!(
@@ -282,7 +290,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-19 06:15 UTC: diagnose 10 s, fit 10 s (156 evaluations); spring_asymmetry and pressure_friction both named (high), the four magnitudes within 0.03-6.1 % of the truth, torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
+#[ignore = "fails and slow, measured 2026-12-19 17:55 UTC: diagnose 9.7 s, fit 14.3 s (168 evaluations); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];

@@ -37,7 +37,7 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
 }
 
 #[test]
-#[ignore = "fails, measured 2026-12-19 06:20 UTC on the shipped baseline.toml and rotary_valve.csv, idle machine: 38 s (diagnose 12.5 s, fit 24.7 s); baseline misses the split (CW -19.7..-13.4 %, CCW +18.3..+33.7 %), diagnose names spring_asymmetry first (medium, 99 % explained, chi2/n 5.4 left); after the fit CW/CCW errors are -0.5/+3.1 % (1 rpm), -2.1/-1.5 % (10 rpm), +3.2/-2.3 % (20 rpm), -0.5/+0.8 % (50 rpm): 1 rpm CCW and 20 rpm CW miss 3 %; the measured split at 20 rpm (0.411 N·m) is the smallest of the four and neither an offset nor a stiffness ratio follows it, nor a leaf-spring rate 15 % softer or stiffer (docs/measurement.md)"]
+#[ignore = "fails, measured 2026-12-21 16:15 UTC on the shipped baseline.toml and rotary_valve.csv, idle machine about 1.4x slower than on 2026-12-19 (38 s then): 53-62 s (diagnose 22.5 s, fit 39.0 s in the slower run); baseline misses the split (CW -19.7..-13.4 %, CCW +18.3..+33.7 %), diagnose names spring_asymmetry first (medium, 99 % explained, chi2/n 5.4 left); after the fit CW/CCW errors are -0.5/+3.1 % (1 rpm), -2.1/-1.5 % (10 rpm), +3.2/-2.3 % (20 rpm), -0.5/+0.8 % (50 rpm): 1 rpm CCW and 20 rpm CW miss 3 %; the measured split at 20 rpm (0.411 N·m) is the smallest of the four and neither an offset nor a stiffness ratio follows it, nor a leaf-spring rate 15 % softer or stiffer (docs/measurement.md)"]
 fn table2_split_needs_spring_asymmetry_and_fits_within_3_percent() {
     assert!(common::real_tables(), "areas/ tables missing (README)");
     let c = Campaign::load(&common::repo().join("sim/campaigns/table2.toml")).unwrap();

@@ -140,6 +140,19 @@ pub struct Candidate {
     pub jacobian: (Vec<f64>, Vec<Vec<f64>>),
 }
 
+/// `explained`, a fraction of a round's weighted RSS `round_rss`, as a fraction of the part
+/// of it above the noise (χ²/n = 1 per sample, `n` samples). Why not the fraction of the
+/// whole: for a weak effect the noise is much of what is left, and a candidate that removes
+/// all the rest would still fall short of half (the hidden viscous drag of the tests: χ²/n
+/// 2.32 → 1.21, 48 % of the whole, 84 % of the part above the noise).
+fn above_noise(explained: f64, round_rss: f64, n: usize) -> f64 {
+    let excess = round_rss - n as f64;
+    if excess <= 0.0 {
+        return 0.0;
+    }
+    (explained * round_rss / excess).clamp(0.0, 1.0)
+}
+
 impl Candidate {
     /// The best estimate of the explained fraction.
     pub fn explained(&self) -> f64 {
@@ -472,13 +485,10 @@ fn round(
         lsq_opts.max_iterations = opts.refit_iterations;
         let sol = lsq::solve(&family, z0, lsq_opts)?;
         let rss: f64 = sol.residual.iter().map(|x| x * x).sum();
-        let (_, cols) = (
-            (),
-            // uncertainties need the Jacobian at the solution: one more batch
-            lsq::jacobian(&family, &sol.z, lsq_opts.fd_step)?.1,
-        );
+        // uncertainties need the Jacobian at the solution: one more batch
+        let cols = lsq::jacobian(&family, &sol.z, Some(&sol.residual), lsq_opts.fd_step)?.1;
         let fitted = uncertainties(&params, &sol.z, &sol.residual, &cols);
-        let evaluations = sol.evaluations + cols.len() + 1;
+        let evaluations = sol.evaluations + cols.len();
         let c = &mut candidates[k];
         c.refitted = Some(((rss0 - rss) / rss0.max(1e-300)).clamp(0.0, 1.0));
         c.rss = rss;
@@ -553,7 +563,8 @@ pub fn diagnose(
         params: base_params.clone(),
     };
     let sol = lsq::solve(&family, vec![0.0; base_params.len()], opts.fit.lsq)?;
-    let (r_b, base_cols) = lsq::jacobian(&family, &sol.z, opts.fit.lsq.fd_step)?;
+    let (r_b, base_cols) =
+        lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.fit.lsq.fd_step)?;
     let baseline = uncertainties(&base_params, &sol.z, &r_b, &base_cols);
     let fitted_model = family.model_at(&sol.z)?;
     // re-centre the baseline parameters on the fitted values for the candidates
@@ -601,11 +612,13 @@ pub fn diagnose(
         let left_ratio = second
             .as_ref()
             .map_or(f64::INFINITY, |s| s.rss / best.rss.max(1e-300));
-        let explains = f1 >= 0.5 && best.delta_bic < -10.0;
+        let e1 = above_noise(f1, r1.rss, n);
+        let explains = e1 >= 0.5 && best.delta_bic < -10.0;
         reasons.push(format!(
-            "best candidate {} explains {:.1} % of the residual left by the baseline (χ²/n {:.2} → {:.2}), BIC change {:+.0}",
+            "best candidate {} explains {:.1} % of the residual left by the baseline, {:.1} % of its part above the noise (χ²/n {:.2} → {:.2}), BIC change {:+.0}",
             best.name,
             100.0 * f1,
+            100.0 * e1,
             chi2_baseline,
             chi2_1,
             best.delta_bic
@@ -621,9 +634,9 @@ pub fn diagnose(
         if !explains {
             confidence = Confidence::None;
             statement = format!(
-                "no candidate in the library explains the residual: the best, {}, removes only {:.0} % of it (BIC change {:+.0}); the missing effect is probably outside the library — look at where the error is largest (compare) and at the residual against angle and time",
+                "no candidate in the library explains the residual: the best, {}, removes only {:.0} % of its part above the noise (BIC change {:+.0}); the missing effect is probably outside the library — look at where the error is largest (compare) and at the residual against angle and time",
                 best.name,
-                100.0 * f1,
+                100.0 * e1,
                 best.delta_bic
             );
             rounds.push(r1);
@@ -667,7 +680,7 @@ pub fn diagnose(
                 let cols2 = if best.jacobian.1.len() == params2.len() {
                     best.jacobian.1.clone()
                 } else {
-                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], opts.fit.lsq.fd_step)?.1
+                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], None, opts.fit.lsq.fd_step)?.1
                 };
                 let r2 = r_best;
                 let crit2 = Criteria::of(&r2, params2.len());
@@ -682,7 +695,7 @@ pub fn diagnose(
                     crit2,
                 )?;
                 let b2 = &rd.candidates[0];
-                if b2.explained() >= 0.5 && b2.delta_bic < -10.0 {
+                if above_noise(b2.explained(), rd.rss, n) >= 0.5 && b2.delta_bic < -10.0 {
                     reasons.push(format!(
                         "with {} included, {} explains {:.1} % of what is left (BIC change {:+.0})",
                         best.name,

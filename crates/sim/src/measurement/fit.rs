@@ -266,7 +266,7 @@ pub fn fit(
         })
         .collect();
     let sol = lsq::solve(&family, z0, opts.lsq)?;
-    let (residual, cols) = lsq::jacobian(&family, &sol.z, opts.lsq.fd_step)?;
+    let (residual, cols) = lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.lsq.fd_step)?;
     let parameters = uncertainties(&params, &sol.z, &residual, &cols);
     let fitted = family.model_at(&sol.z)?;
     let after = evaluator
@@ -294,6 +294,6 @@ pub fn fit(
         criteria,
         held_out_torque_rms,
         iterations: sol.iterations,
-        evaluations: sol.evaluations + cols.len() + 3,
+        evaluations: sol.evaluations + cols.len() + 2,
     })
 }

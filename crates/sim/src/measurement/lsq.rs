@@ -60,6 +60,9 @@ pub struct Options {
     pub secant_updates: usize,
     /// Restarts from a probe one unit inside a bound the solution holds (see [`solve`]).
     pub bound_restarts: usize,
+    /// Once solved, one more run from the solution with the forward-difference step this
+    /// many times `fd_step` (0 or 1: none; see [`solve`]).
+    pub coarse_restart: f64,
 }
 
 impl Default for Options {
@@ -71,6 +74,7 @@ impl Default for Options {
             tolerance: 1e-3,
             secant_updates: 0,
             bound_restarts: 1,
+            coarse_restart: 10.0,
         }
     }
 }
@@ -256,12 +260,21 @@ impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
 /// effects have no slope at a zero magnitude (air, backlash, a capacitance that another one
 /// stands in for), so a step that lands on the bound stays there: the hidden compliance of
 /// the tests ended with its supply part at 0 and χ²/n 9.5 against the truth's 5.8.
+///
+/// Last, with `coarse_restart` set: one run from the solution with a forward-difference step
+/// `coarse_restart` times larger, kept if it lowers the cost. Why: the residuals come from an
+/// adaptive ODE solver (relative tolerance 1e-4), whose error is not smooth in the
+/// parameters; for a weak parameter the small step's difference is mostly that error, the
+/// Jacobian points nowhere and the solver stops early. The hidden viscous drag of the tests
+/// stopped after 2 iterations at 0.0278 N·m (spool–sleeve coefficient 0.20 against 4.53);
+/// the step of 0.5 takes it to 0.0137, the truth's own 0.0138. The small step stays first
+/// because with the large one alone the hidden leakage stopped at 0.0511 N·m instead of 0.0132.
 pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<Solution, SimError> {
     let n = z0.len();
     let bounds = problem
         .bounds()
         .unwrap_or_else(|| vec![(f64::NEG_INFINITY, f64::INFINITY); n]);
-    let mut best = minimize(problem, &bounds, z0, opts)?;
+    let mut best = minimize(problem, &bounds, z0, None, opts)?;
     let cost = |r: &[f64], z: &[f64]| {
         r.iter().map(|x| x * x).sum::<f64>() + opts.ridge * z.iter().map(|x| x * x).sum::<f64>()
     };
@@ -299,7 +312,13 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
         if c >= current * (1.0 - 10.0 * opts.tolerance) {
             break;
         }
-        let again = minimize(problem, &bounds, probes[k].clone(), opts)?;
+        let again = minimize(
+            problem,
+            &bounds,
+            probes[k].clone(),
+            Some(r[k].clone()),
+            opts,
+        )?;
         // every run's work counts, whichever point is kept
         let (iterations, evaluations) = (
             best.iterations + again.iterations,
@@ -311,14 +330,39 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
         best.iterations = iterations;
         best.evaluations = evaluations;
     }
+    if opts.coarse_restart > 0.0 && opts.coarse_restart != 1.0 {
+        let coarse = Options {
+            fd_step: opts.fd_step * opts.coarse_restart,
+            ..opts
+        };
+        let again = minimize(
+            problem,
+            &bounds,
+            best.z.clone(),
+            Some(best.residual.clone()),
+            coarse,
+        )?;
+        let (iterations, evaluations) = (
+            best.iterations + again.iterations,
+            best.evaluations + again.evaluations,
+        );
+        if cost(&again.residual, &again.z) < cost(&best.residual, &best.z) {
+            best = again;
+        }
+        best.iterations = iterations;
+        best.evaluations = evaluations;
+    }
     Ok(best)
 }
 
-/// One Levenberg–Marquardt run from `z0`.
+/// One Levenberg–Marquardt run from `z0`; `known`, if given, is the residual at `z0` (a
+/// restart's start point has been evaluated already, and one evaluation of the campaign is
+/// the unit of cost).
 fn minimize<R: Residuals>(
     problem: &R,
     bounds: &[(f64, f64)],
     z0: Vec<f64>,
+    known: Option<Vec<f64>>,
     opts: Options,
 ) -> Result<Solution, SimError> {
     let n = z0.len();
@@ -328,7 +372,14 @@ fn minimize<R: Residuals>(
         opts,
         z: Vec::new(),
         residual: None,
-        previous: None,
+        // `set_params(z0)` below takes a remembered previous point's residual as its own
+        previous: known.map(|r| {
+            let mut z = z0.clone();
+            for (v, &(lo, hi)) in z.iter_mut().zip(bounds) {
+                *v = v.clamp(lo, hi);
+            }
+            (z, Some(r))
+        }),
         error: RefCell::new(None),
         evaluations: Cell::new(0),
         jacobians: Cell::new(0),
@@ -357,28 +408,34 @@ fn minimize<R: Residuals>(
     })
 }
 
-/// Forward-difference Jacobian columns at `z` (one batch), with the residual there.
+/// Forward-difference Jacobian columns at `z` (one batch), with the residual there; `known`,
+/// if given, is that residual (a solver's final point has it), which is then not evaluated
+/// again.
 pub fn jacobian<R: Residuals>(
     problem: &R,
     z: &[f64],
+    known: Option<&[f64]>,
     step: f64,
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), SimError> {
-    let mut points = vec![z.to_vec()];
+    let mut points = Vec::with_capacity(z.len() + 1);
+    if known.is_none() {
+        points.push(z.to_vec());
+    }
     for j in 0..z.len() {
         let mut q = z.to_vec();
         q[j] += step;
         points.push(q);
     }
-    let r = problem.evaluate(&points)?;
-    let cols = (1..points.len())
-        .map(|j| {
-            r[j].iter()
-                .zip(&r[0])
-                .map(|(a, b)| (a - b) / step)
-                .collect()
-        })
+    let mut r = problem.evaluate(&points)?;
+    let r0 = match known {
+        Some(r0) => r0.to_vec(),
+        None => r.remove(0),
+    };
+    let cols = r
+        .iter()
+        .map(|rj| rj.iter().zip(&r0).map(|(a, b)| (a - b) / step).collect())
         .collect();
-    Ok((r[0].clone(), cols))
+    Ok((r0, cols))
 }
 
 /// (JᵀJ)⁻¹ of the columns `cols`, or `None` if singular.
@@ -466,6 +523,7 @@ mod tests {
             tolerance: 1e-12,
             secant_updates: 0,
             bound_restarts: 0,
+            coarse_restart: 0.0,
         };
         let sol = solve(&Rosenbrock, vec![-1.2, 1.0], opts).unwrap();
         assert!(
@@ -506,6 +564,7 @@ mod tests {
             tolerance: 1e-10,
             secant_updates,
             bound_restarts: 0,
+            coarse_restart: 0.0,
         };
         let fd = solve(&Decay, vec![1.0, 0.0], opts(0)).unwrap();
         let secant = solve(&Decay, vec![1.0, 0.0], opts(4)).unwrap();
@@ -546,6 +605,7 @@ mod tests {
     fn a_solution_stuck_on_a_flat_bound_is_restarted_inside() {
         let opts = |bound_restarts| Options {
             bound_restarts,
+            coarse_restart: 0.0,
             ridge: 0.0,
             fd_step: 1e-6,
             ..Options::default()
@@ -562,5 +622,93 @@ mod tests {
         let sol = solve(&Bounded, vec![0.0], Options::default()).unwrap();
         assert_eq!(sol.z, vec![1.0]);
         assert!((sol.residual[0] + 1.0).abs() < 1e-12);
+    }
+
+    /// r_i = 0.01 (z − 3) + 3e-3 · u_i(z), u_i a pseudo-random number in [−1, 1] that jumps
+    /// with every change of z (like the error of an adaptive ODE solver, which is not smooth
+    /// in its parameters): a step of 0.05 changes the slope part by 5e-4, a tenth of a jump.
+    struct Jumpy;
+
+    impl Residuals for Jumpy {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            let u = |z: f64, i: u64| {
+                let mut h = z.to_bits() ^ i.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+                h ^= h >> 33;
+                h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+                h ^= h >> 33;
+                (h >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            };
+            Ok(points
+                .iter()
+                .map(|z| {
+                    (0..20)
+                        .map(|i| 0.01 * (z[0] - 3.0) + 3e-3 * u(z[0], i))
+                        .collect()
+                })
+                .collect())
+        }
+    }
+
+    #[test]
+    fn the_coarse_restart_sees_through_a_jumpy_residual() {
+        let opts = |coarse_restart| Options {
+            coarse_restart,
+            ridge: 0.0,
+            ..Options::default()
+        };
+        let fine = solve(&Jumpy, vec![0.0], opts(0.0)).unwrap();
+        let coarse = solve(&Jumpy, vec![0.0], opts(10.0)).unwrap();
+        let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+        println!(
+            "fine only: z {:.3} ({} evaluations); with the coarse restart: z {:.3} ({})",
+            fine.z[0], fine.evaluations, coarse.z[0], coarse.evaluations
+        );
+        assert!(
+            (fine.z[0] - 3.0).abs() > 0.5,
+            "the fine step alone got there: {fine:?}"
+        );
+        assert!((coarse.z[0] - 3.0).abs() < 0.3, "{:?}", coarse.z);
+        assert!(cost(&coarse.residual) < cost(&fine.residual));
+    }
+
+    /// r = z² − 4 on 0 ≤ z ≤ 10, with every point asked for logged: from z = 0 (no slope) the
+    /// first run stays put, the bound restart probes z = 1 and goes on to 2.
+    struct Flat {
+        asked: std::sync::Mutex<Vec<Vec<f64>>>,
+    }
+
+    impl Residuals for Flat {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            self.asked.lock().unwrap().extend(points.iter().cloned());
+            Ok(points.iter().map(|z| vec![z[0] * z[0] - 4.0]).collect())
+        }
+        fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+            Some(vec![(0.0, 10.0)])
+        }
+    }
+
+    #[test]
+    fn restarts_and_the_final_jacobian_evaluate_no_point_twice() {
+        let problem = Flat {
+            asked: std::sync::Mutex::new(Vec::new()),
+        };
+        let sol = solve(&problem, vec![0.0], Options::default()).unwrap();
+        assert!((sol.z[0] - 2.0).abs() < 1e-2, "{sol:?}");
+        let (r, cols) = jacobian(&problem, &sol.z, Some(&sol.residual), 1e-3).unwrap();
+        assert_eq!(r, sol.residual);
+        assert!((cols[0][0] - 4.0).abs() < 1e-2, "{cols:?}");
+        let asked = problem.asked.lock().unwrap();
+        assert_eq!(
+            asked.len(),
+            sol.evaluations + cols.len(),
+            "evaluations miscounted"
+        );
+        for (i, z) in asked.iter().enumerate() {
+            assert!(
+                !asked[..i].contains(z),
+                "point {z:?} evaluated twice (at {i} of {})",
+                asked.len()
+            );
+        }
     }
 }
