@@ -298,7 +298,7 @@ fn two_hidden_effects_are_both_named() {
     check_named_and_fitted(&o, &effects);
 }
 
-// Measured 2026-12-21 17:05 UTC: 26 s (diagnose 10.1 s, fit 15.3 s, 172 evaluations); seed
+// Measured 2026-12-21 16:40 UTC: 26 s (diagnose 10.1 s, fit 15.3 s, 172 evaluations); seed
 // 20261214: spring asymmetry named in round 1 (75 %), backlash in round 2 (99 % of what was
 // left), medium confidence (compliance's round-1 refit leaves only 1.36× the best's residual);
 // torque RMS 0.3068 -> 0.0140 N·m (21.9×, 1.40× the noise).
@@ -315,7 +315,7 @@ fn two_hidden_effects_spring_asymmetry_and_backlash_are_both_named_and_fitted() 
 /// Pairs with a flow effect (leakage, compliance) beside spring asymmetry;
 /// `HYDROSTEER_PAIR=a,b` runs that pair alone.
 #[test]
-#[ignore = "fails, measured 2026-12-21 17:05 UTC (about 55 s): with leakage, diagnose names leakage alone (its mean-value search leaves chi2/n 263, the model as given 3486 at the same values, and round two explains at most 37 % of that); the fit with both passes, 0.2673 -> 0.0138 N·m; with compliance, compliance alone (455 against 1288; spring asymmetry 26 % in round two) and the fit stops at 0.1779 N·m (column Coulomb friction at 0, stiffness ratio of the wrong sign): the mean-value search does not carry these flow effects over to the chamber model (docs/measurement.md)"]
+#[ignore = "fails, measured 2026-12-21 16:40 UTC (about 55 s): with leakage, diagnose names leakage alone (its mean-value search leaves chi2/n 263, the model as given 3486 at the same values, and round two explains at most 37 % of that); the fit with both passes, 0.2673 -> 0.0138 N·m; with compliance, compliance alone (455 against 1288; spring asymmetry 26 % in round two) and the fit stops at 0.1779 N·m (column Coulomb friction at 0, stiffness ratio of the wrong sign): the mean-value search does not carry these flow effects over to the chamber model (docs/measurement.md)"]
 fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     let rig = rig();
     let pairs = match std::env::var("HYDROSTEER_PAIR") {
