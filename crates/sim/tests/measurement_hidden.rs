@@ -195,7 +195,7 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 3 of 8 fail (about 100 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC with magnitudes raised to an imprint of 10× the noise; pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0268, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 3 of 8 fail (about 130 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC and again, the same, 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise; pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0268, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -290,7 +290,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-19 17:55 UTC: diagnose 9.7 s, fit 14.3 s (168 evaluations); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
+#[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
@@ -312,10 +312,31 @@ fn two_hidden_effects_spring_asymmetry_and_backlash_are_both_named_and_fitted() 
     check_named_and_fitted(&o, &effects);
 }
 
-/// Pairs with a flow effect (leakage, compliance) beside spring asymmetry;
-/// `HYDROSTEER_PAIR=a,b` runs that pair alone.
+// Measured 2026-12-21 17:03 UTC: 12 s; named leakage then spring asymmetry (high).
+/// A flow effect beside spring asymmetry: the mean-value search does not carry the hidden
+/// leakage over to the model as given (χ²/n 263 in the search, 3486 as given at the same
+/// values), so the diagnosis refits it re-anchored on the model as given before looking for
+/// the second effect; without that only leakage was named. Diagnosis only (the fit is in the
+/// ignored test below).
 #[test]
-#[ignore = "fails, measured 2026-12-21 16:40 UTC (about 55 s): with leakage, diagnose names leakage alone (its mean-value search leaves chi2/n 263, the model as given 3486 at the same values, and round two explains at most 37 % of that); the fit with both passes, 0.2673 -> 0.0138 N·m; with compliance, compliance alone (455 against 1288; spring asymmetry 26 % in round two) and the fit stops at 0.1779 N·m (column Coulomb friction at 0, stiffness ratio of the wrong sign): the mean-value search does not carry these flow effects over to the chamber model (docs/measurement.md)"]
+fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
+    let rig = rig();
+    let effects = ["spring_asymmetry", "leakage"];
+    let o = hidden(&rig, &effects, seed() + 1, false, None);
+    for e in effects {
+        assert!(
+            o.named.iter().any(|n| n == e),
+            "{e} not named: {:?}",
+            o.named
+        );
+    }
+    assert!(o.confidence > Confidence::None);
+}
+
+/// Pairs with a flow effect (leakage, compliance) beside spring asymmetry, diagnosed and
+/// fitted; `HYDROSTEER_PAIR=a,b` runs that pair alone.
+#[test]
+#[ignore = "fails, measured 2026-12-21 17:02 UTC (59 s): with leakage, both named (high) after the re-anchored refits (chi2/n as given 3486 -> 1266 -> 534; spring asymmetry then explains 74.6 %) and the fit passes, 0.2673 -> 0.0138 N·m (19.5 s, 250 evaluations); with compliance, both named (high; 1288 -> 524, the second refit 1289 not kept; spring asymmetry 54.3 %) but the fit from the model as given stops in a local minimum at 0.1779 N·m (column Coulomb friction at 0, stiffness ratio of the wrong sign) (docs/measurement.md)"]
 fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     let rig = rig();
     let pairs = match std::env::var("HYDROSTEER_PAIR") {

@@ -19,11 +19,14 @@
 //! evaluation then costs 6–7× less. Its residuals carry the model as given's discrepancy
 //! from it as a constant correction, re-measured with the model as given after the baseline
 //! fit and after the first named effect, and every decision on the level of the residual
-//! (nothing to explain, a second round, the confidence) is taken on the model as given.
+//! (nothing to explain, a second round, the confidence) is taken on the model as given. When
+//! the first named effect scores more than 2× worse on the model as given than in the search,
+//! it is refitted in the search re-anchored there, and re-anchored again, before the second
+//! round ([`DiagnoseOptions::reanchor_refits`]).
 //!
 //! Confidence. The residuals are weighted by the noise, so a residual at noise level has a
-//! χ²/n of 1. A candidate explains the residual when it removes at least half of it and its
-//! BIC improves by more than 10; the verdict is *high* when in addition the residual left is
+//! χ²/n of 1. A candidate explains the residual when it removes at least half of its part
+//! above the noise (the weighted RSS less one per sample) and its BIC improves by more than 10; the verdict is *high* when in addition the residual left is
 //! within 2× the noise variance (χ²/n ≤ 2) and what it leaves is at most half of what the
 //! runner-up leaves; *medium* when it explains but one of those fails; otherwise the report
 //! states that no candidate explains the residual.
@@ -69,6 +72,9 @@ pub struct DiagnoseOptions {
     pub refit_iterations: u64,
     /// Search for a second effect when the first leaves χ²/n above this.
     pub second_round_chi2: f64,
+    /// Refits of the first named effect in the search re-anchored on the model as given,
+    /// when the two disagree by more than 2× at its refit (see [`diagnose`]).
+    pub reanchor_refits: usize,
     /// Orbit model of the search (default `Some(OrbitModel::MeanValue)`: 6–7× cheaper
     /// evaluations, anchored on the model as given; `None`: as the model file says;
     /// docs/measurement.md compares them).
@@ -84,6 +90,7 @@ impl Default for DiagnoseOptions {
             refit: 2,
             refit_iterations: 10,
             second_round_chi2: 2.0,
+            reanchor_refits: 2,
             search_orbit: Some(OrbitModel::MeanValue),
         }
     }
@@ -576,6 +583,8 @@ pub fn diagnose(
 
     let mut rounds = Vec::new();
     let mut named = Vec::new();
+    // the first named effect re-anchored on the model as given, if it was
+    let mut first_refined: Option<Model> = None;
     let mut reasons = Vec::new();
     let mut chi2_named = chi2_initial.min(chi2_baseline);
     let confidence;
@@ -647,13 +656,51 @@ pub fn diagnose(
             let chi2_1_search = chi2_1;
             let best_model = refitted(&fitted_model, &best)?;
             let r_best = residual_of(&evaluator, &best, &best_model)?;
-            let (chi2_1, evaluator2, r_best) = anchored(&evaluator, &best_model, model, r_best)?;
-            chi2_named = chi2_1;
+            let (mut chi2_1, mut evaluator2, mut r_best) =
+                anchored(&evaluator, &best_model, model, r_best)?;
             if chi2_1 != chi2_1_search {
                 reasons.push(format!(
                     "{} leaves χ²/n {chi2_1_search:.2} in the search, {chi2_1:.2} on the model as given",
                     best.name
                 ));
+            }
+            let mut best_model = best_model;
+            // Far apart, the search does not carry the effect over to the model as given
+            // (flow effects beside the mean-value orbit: a hidden leakage left χ²/n 263 in
+            // the search and 3486 as given), and a second round anchored there credits its
+            // candidates with that mismatch or cannot reach it. So refit the baseline and
+            // the effect again in the search anchored at the refit, re-anchor at the new
+            // point (one evaluation as given), and repeat while it helps.
+            let mut refined = false;
+            if chi2_1 > opts.second_round_chi2 && chi2_1 > 2.0 * chi2_1_search {
+                for _ in 0..opts.reanchor_refits {
+                    let mut params = parameters::baseline(&best_model);
+                    params.extend(parameters::effects(&best_model));
+                    let fam = Family {
+                        evaluator: &evaluator2,
+                        model: &best_model,
+                        params: params.clone(),
+                    };
+                    let mut lsq_opts = opts.fit.lsq;
+                    lsq_opts.max_iterations = opts.refit_iterations;
+                    let sol = lsq::solve(&fam, vec![0.0; params.len()], lsq_opts)?;
+                    let m_new = fam.model_at(&sol.z)?;
+                    let (chi2_new, ev_new, r_new) =
+                        anchored(&evaluator2, &m_new, model, sol.residual)?;
+                    reasons.push(format!(
+                        "{} refitted in the search anchored on the model as given: χ²/n as given {chi2_1:.2} → {chi2_new:.2}",
+                        best.name
+                    ));
+                    if chi2_new >= 0.9 * chi2_1 {
+                        break;
+                    }
+                    (chi2_1, evaluator2, r_best, best_model) = (chi2_new, ev_new, r_new, m_new);
+                    refined = true;
+                }
+            }
+            chi2_named = chi2_1;
+            if refined {
+                first_refined = Some(best_model.clone());
             }
             let to_noise = chi2_1 <= opts.second_round_chi2;
             let clear = left_ratio >= 2.0;
@@ -677,10 +724,11 @@ pub fn diagnose(
                 };
                 // the refit's last Jacobian is at this point, in these parameters and scales
                 // (a constant correction does not change it)
-                let cols2 = if best.jacobian.1.len() == params2.len() {
+                let cols2 = if !refined && best.jacobian.1.len() == params2.len() {
                     best.jacobian.1.clone()
                 } else {
-                    lsq::jacobian(&fam2, &vec![0.0; params2.len()], None, opts.fit.lsq.fd_step)?.1
+                    let z0 = vec![0.0; params2.len()];
+                    lsq::jacobian(&fam2, &z0, Some(&r_best), opts.fit.lsq.fd_step)?.1
                 };
                 let r2 = r_best;
                 let crit2 = Criteria::of(&r2, params2.len());
@@ -763,6 +811,11 @@ pub fn diagnose(
             .and_then(|r| r.candidates.iter().find(|c| &c.name == name))
     {
         out_model = refitted(&fitted_model, c)?;
+    }
+    if named.len() == 1
+        && let Some(m) = first_refined
+    {
+        out_model = m;
     }
     // back to the orbit models of the model as given, and its χ²/n there
     for (o, given) in out_model.orbits.iter_mut().zip(&model.orbits) {
