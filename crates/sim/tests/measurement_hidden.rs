@@ -194,6 +194,22 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     check_named_and_fitted(&o, &[effect]);
 }
 
+/// Whether `o` passes `check_named_and_fitted`, printed on one line under `tag`: the loops
+/// over effects and pairs report every case before failing.
+fn passes(tag: &str, o: &Outcome, effects: &[&str]) -> bool {
+    let ok = std::panic::catch_unwind(|| check_named_and_fitted(o, effects)).is_ok();
+    println!(
+        "{tag} {}: named {:?} ({:?}) torque {:.4} → {:.4} N·m: {}",
+        effects.join(","),
+        o.named,
+        o.confidence,
+        o.before,
+        o.after,
+        if ok { "pass" } else { "FAIL" }
+    );
+    ok
+}
+
 #[test]
 #[ignore = "sweep over the whole library, 3 of 8 fail (about 130 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC and again, the same, 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise; pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0268, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
@@ -209,16 +225,7 @@ fn every_effect_of_the_library() {
             continue;
         }
         let o = hidden(&rig, &[e], seed() + k as u64, true, None);
-        let ok = std::panic::catch_unwind(|| check_named_and_fitted(&o, &[e]));
-        println!(
-            "SWEEP {e}: named {:?} ({:?}) torque {:.4} → {:.4} N·m: {}",
-            o.named,
-            o.confidence,
-            o.before,
-            o.after,
-            if ok.is_ok() { "pass" } else { "FAIL" }
-        );
-        if ok.is_err() {
+        if !passes("SWEEP", &o, &[e]) {
             failures.push(e.to_string());
         }
     }
@@ -350,16 +357,7 @@ fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     for pair in &pairs {
         let effects: Vec<&str> = pair.split(',').collect();
         let o = hidden(&rig, &effects, seed() + 1, true, None);
-        let ok = std::panic::catch_unwind(|| check_named_and_fitted(&o, &effects));
-        println!(
-            "PAIR {pair}: named {:?} ({:?}) torque {:.4} → {:.4} N·m: {}",
-            o.named,
-            o.confidence,
-            o.before,
-            o.after,
-            if ok.is_ok() { "pass" } else { "FAIL" }
-        );
-        if ok.is_err() {
+        if !passes("PAIR", &o, &effects) {
             failures.push(pair.clone());
         }
     }

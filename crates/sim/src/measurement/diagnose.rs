@@ -26,10 +26,11 @@
 //!
 //! Confidence. The residuals are weighted by the noise, so a residual at noise level has a
 //! χ²/n of 1. A candidate explains the residual when it removes at least half of its part
-//! above the noise (the weighted RSS less one per sample) and its BIC improves by more than 10; the verdict is *high* when in addition the residual left is
-//! within 2× the noise variance (χ²/n ≤ 2) and what it leaves is at most half of what the
-//! runner-up leaves; *medium* when it explains but one of those fails; otherwise the report
-//! states that no candidate explains the residual.
+//! above the noise (the weighted RSS less one per sample) and its BIC improves by more than
+//! 10; the verdict is *high* when in addition the residual left is within 2× the noise
+//! variance (χ²/n ≤ 2) and what it leaves is at most half of what the runner-up leaves;
+//! *medium* when it explains but one of those fails; otherwise the report states that no
+//! candidate explains the residual.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -674,8 +675,7 @@ pub fn diagnose(
             let mut refined = false;
             if chi2_1 > opts.second_round_chi2 && chi2_1 > 2.0 * chi2_1_search {
                 for _ in 0..opts.reanchor_refits {
-                    let mut params = parameters::baseline(&best_model);
-                    params.extend(parameters::effects(&best_model));
+                    let params = parameters::baseline_and_effects(&best_model);
                     let fam = Family {
                         evaluator: &evaluator2,
                         model: &best_model,
@@ -715,8 +715,7 @@ pub fn diagnose(
                 // above the refit's residual, and its candidates would be credited with
                 // recovering that friction
                 let m = best_model;
-                let mut params2 = parameters::baseline(&m);
-                params2.extend(parameters::effects(&m));
+                let params2 = parameters::baseline_and_effects(&m);
                 let fam2 = Family {
                     evaluator: &evaluator2,
                     model: &m,

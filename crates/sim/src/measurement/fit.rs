@@ -235,8 +235,7 @@ pub fn fit(
 ) -> Result<FitResult, SimError> {
     let campaign = &*tightened(campaign, opts.solver_rtol);
     let start = with_effects(model, with)?;
-    let mut params = parameters::baseline(&start);
-    params.extend(parameters::effects(&start));
+    let params = parameters::baseline_and_effects(&start);
     let evaluator = Evaluator::new(campaign, Some(false), opts.max_points);
     if evaluator.is_empty() {
         return Err(SimError::Calibration(

@@ -319,16 +319,7 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
             Some(r[k].clone()),
             opts,
         )?;
-        // every run's work counts, whichever point is kept
-        let (iterations, evaluations) = (
-            best.iterations + again.iterations,
-            best.evaluations + again.evaluations,
-        );
-        if cost(&again.residual, &again.z) < current {
-            best = again;
-        }
-        best.iterations = iterations;
-        best.evaluations = evaluations;
+        keep_better(&mut best, again, cost);
     }
     if opts.coarse_restart > 0.0 && opts.coarse_restart != 1.0 {
         let coarse = Options {
@@ -342,17 +333,23 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
             Some(best.residual.clone()),
             coarse,
         )?;
-        let (iterations, evaluations) = (
-            best.iterations + again.iterations,
-            best.evaluations + again.evaluations,
-        );
-        if cost(&again.residual, &again.z) < cost(&best.residual, &best.z) {
-            best = again;
-        }
-        best.iterations = iterations;
-        best.evaluations = evaluations;
+        keep_better(&mut best, again, cost);
     }
     Ok(best)
+}
+
+/// `again` in place of `best` if its cost is lower; every run's work counts, whichever point
+/// is kept.
+fn keep_better(best: &mut Solution, again: Solution, cost: impl Fn(&[f64], &[f64]) -> f64) {
+    let (iterations, evaluations) = (
+        best.iterations + again.iterations,
+        best.evaluations + again.evaluations,
+    );
+    if cost(&again.residual, &again.z) < cost(&best.residual, &best.z) {
+        *best = again;
+    }
+    best.iterations = iterations;
+    best.evaluations = evaluations;
 }
 
 /// One Levenberg–Marquardt run from `z0`; `known`, if given, is the residual at `z0` (a

@@ -54,6 +54,13 @@ pub fn baseline(model: &Model) -> Vec<Free> {
     ]
 }
 
+/// The baseline's free parameters of `model`, then those of every effect switched on in it.
+pub fn baseline_and_effects(model: &Model) -> Vec<Free> {
+    let mut params = baseline(model);
+    params.extend(effects(model));
+    params
+}
+
 /// The fitted parameters of the effects switched on in `model`.
 pub fn effects(model: &Model) -> Vec<Free> {
     model
