@@ -156,7 +156,8 @@ fn hidden(
     }
 }
 
-fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
+/// Every effect of `effects` named (a single one first), with some confidence.
+fn check_named(o: &Outcome, effects: &[&str]) {
     for (k, e) in effects.iter().enumerate() {
         assert!(
             o.named.iter().any(|n| n == e),
@@ -168,6 +169,10 @@ fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
         }
     }
     assert!(o.confidence > Confidence::None);
+}
+
+fn check_named_and_fitted(o: &Outcome, effects: &[&str]) {
+    check_named(o, effects);
     assert!(
         o.before >= 5.0 * o.after,
         "fit cut the RMS torque error only {:.2}×",
@@ -330,14 +335,7 @@ fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "leakage"];
     let o = hidden(&rig, &effects, seed() + 1, false, None);
-    for e in effects {
-        assert!(
-            o.named.iter().any(|n| n == e),
-            "{e} not named: {:?}",
-            o.named
-        );
-    }
-    assert!(o.confidence > Confidence::None);
+    check_named(&o, &effects);
 }
 
 /// Pairs with a flow effect (leakage, compliance) beside spring asymmetry, diagnosed and

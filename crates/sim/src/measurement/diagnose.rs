@@ -675,15 +675,14 @@ pub fn diagnose(
             let mut refined = false;
             if chi2_1 > opts.second_round_chi2 && chi2_1 > 2.0 * chi2_1_search {
                 for _ in 0..opts.reanchor_refits {
-                    let params = parameters::baseline_and_effects(&best_model);
                     let fam = Family {
                         evaluator: &evaluator2,
                         model: &best_model,
-                        params: params.clone(),
+                        params: parameters::baseline_and_effects(&best_model),
                     };
                     let mut lsq_opts = opts.fit.lsq;
                     lsq_opts.max_iterations = opts.refit_iterations;
-                    let sol = lsq::solve(&fam, vec![0.0; params.len()], lsq_opts)?;
+                    let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
                     let m_new = fam.model_at(&sol.z)?;
                     let (chi2_new, ev_new, r_new) =
                         anchored(&evaluator2, &m_new, model, sol.residual)?;
