@@ -216,7 +216,7 @@ fn passes(tag: &str, o: &Outcome, effects: &[&str]) -> bool {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 3 of 8 fail (about 130 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC and again, the same, 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise; pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0335 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0268, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 3 of 8 fail (about 85 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC, again 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise, and 2026-12-21 19:40 UTC with the affine baseline (83 s, was 128 s; the same outcomes to the last digit but two); pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0337 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); not named: stiction (ranked first, its refit on the mean-value search removes 46 % of the residual above the noise; the fit with it reaches 0.0270, at the truth's own 0.0279), flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -341,7 +341,7 @@ fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
 /// Pairs with a flow effect (leakage, compliance) beside spring asymmetry, diagnosed and
 /// fitted; `HYDROSTEER_PAIR=a,b` runs that pair alone.
 #[test]
-#[ignore = "fails, measured 2026-12-21 17:02 UTC (59 s): with leakage, both named (high) after the re-anchored refits (chi2/n as given 3486 -> 1266 -> 534; spring asymmetry then explains 74.6 %) and the fit passes, 0.2673 -> 0.0138 N·m (19.5 s, 250 evaluations); with compliance, both named (high; 1288 -> 524, the second refit 1289 not kept; spring asymmetry 54.3 %) but the fit from the model as given stops in a local minimum at 0.1779 N·m (column Coulomb friction at 0, stiffness ratio of the wrong sign) (docs/measurement.md)"]
+#[ignore = "fails, measured 2026-12-21 19:45 UTC with the affine baseline (51 s; 59 s before): with leakage, both named (high) after the re-anchored refits (chi2/n as given 3521 -> 785 -> 450; spring asymmetry then explains 70.1 %) and the fit passes, 0.2673 -> 0.0138 N·m (15.9 s, 181 evaluations; 250 before); with compliance, both named (high; no re-anchoring: 203.9 in the search, 208.3 as given; spring asymmetry 65.9 %) but the fit from the model as given stops in a local minimum at 0.1843 N·m (column Coulomb friction at 0), as before the change (0.1779) (docs/measurement.md)"]
 fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     let rig = rig();
     let pairs = match std::env::var("HYDROSTEER_PAIR") {
@@ -508,4 +508,76 @@ fn weak_effects_are_raised_to_the_imprint_asked_and_strong_ones_kept() {
     .unwrap();
     assert_eq!(d.values, drawn);
     assert!(d.imprint_nm > 3.0 * target, "{}", d.imprint_nm);
+}
+
+/// The residual of time-series runs is affine in the baseline's column friction, with a column
+/// that does not depend on the model (Evaluator::baseline_is_affine): the measured angle drives
+/// the column, so its friction against the housing enters the driver torque only. diagnose and
+/// fit rely on it to difference those columns once and to skip re-anchoring after the baseline
+/// fit. Checked with an effect switched on (spring asymmetry, backlash) and both orbit models:
+/// doubling a step doubles the change to rounding, the two steps add, and no other channel
+/// moves at all; a summary-table campaign (rig runs under the PID driver) is not affine.
+#[test]
+fn time_series_residuals_are_affine_in_the_column_friction() {
+    use hydrosteer_sim::measurement::parameters::{self, COLUMN_COULOMB, COLUMN_VISCOUS};
+    let rig = rig();
+    let spec = quick(seed());
+    let (c, _dir) = campaign(&rig, &rig.model, &spec, None);
+    let c = tightened(&c, 1e-4);
+    let ev = Evaluator::new(&c, Some(false), 300);
+    assert!(ev.baseline_is_affine());
+    let mut with_effects = rig.model.clone();
+    for (name, key, value) in [
+        ("spring_asymmetry", "spring_asymmetry.offset", 0.01),
+        ("backlash", "backlash.width", 0.01),
+    ] {
+        with_effects.effects.switch_on(name).unwrap();
+        with_effects.effects.set_parameter(key, value).unwrap();
+    }
+    let mut mean_value = with_effects.clone();
+    mean_value.set_orbit_model(OrbitModel::MeanValue);
+    let params = parameters::baseline(&rig.model);
+    assert_eq!(
+        params.iter().map(|p| p.key.as_str()).collect::<Vec<_>>(),
+        [COLUMN_COULOMB, COLUMN_VISCOUS]
+    );
+    let mut columns = Vec::new();
+    for base in [&with_effects, &mean_value] {
+        let v0: Vec<f64> = params.iter().map(|p| p.value).collect();
+        let at =
+            |dc: f64, dv: f64| parameters::apply(base, &params, &[v0[0] + dc, v0[1] + dv]).unwrap();
+        let (dc, dv) = (0.02, 0.004);
+        let models = [
+            at(0.0, 0.0),
+            at(dc, 0.0),
+            at(2.0 * dc, 0.0),
+            at(0.0, dv),
+            at(dc, dv),
+        ];
+        let r = ev.residuals_many(&models).unwrap();
+        let d = |k: usize| -> Vec<f64> { r[k].iter().zip(&r[0]).map(|(a, b)| a - b).collect() };
+        let (c1, c2, v1, cv) = (d(1), d(2), d(3), d(4));
+        let size = c1.iter().chain(&v1).fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(size > 0.1, "the friction moves the torque residual: {size}");
+        let mut worst: f64 = 0.0;
+        for (i, l) in ev.labels.iter().enumerate() {
+            if l.channel != Channel::SwTorque {
+                assert_eq!(c2[i], 0.0, "{} moved at sample {}", l.channel, l.sample);
+                assert_eq!(cv[i], 0.0, "{} moved at sample {}", l.channel, l.sample);
+            }
+            worst = worst
+                .max((c2[i] - 2.0 * c1[i]).abs())
+                .max((cv[i] - c1[i] - v1[i]).abs());
+        }
+        println!("largest departure from affine: {worst:.2e} of a change up to {size:.3}");
+        assert!(worst <= 1e-9 * size, "not affine: {worst:e} against {size}");
+        columns.push((c1, v1));
+    }
+    // the same columns for the chamber and the mean-value orbit models
+    let (a, b) = (&columns[0], &columns[1]);
+    for (x, y) in a.0.iter().zip(&b.0).chain(a.1.iter().zip(&b.1)) {
+        assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{x} {y}");
+    }
+    let table2 = Campaign::load(&common::repo().join("sim/campaigns/table2.toml")).unwrap();
+    assert!(!Evaluator::new(&table2, Some(false), 300).baseline_is_affine());
 }

@@ -577,8 +577,16 @@ pub fn diagnose(
     let fitted_model = family.model_at(&sol.z)?;
     // re-centre the baseline parameters on the fitted values for the candidates
     let base_params = parameters::baseline(&fitted_model);
-    // whether the residual is at noise level is decided on the model as given
-    let (chi2_baseline, evaluator, r_b) = anchored(&evaluator, &fitted_model, model, r_b)?;
+    // whether the residual is at noise level is decided on the model as given; where the
+    // residual is affine in the baseline with the same column in both models
+    // (Evaluator::baseline_is_affine), the baseline fit moves the model as given's residual
+    // exactly as the search's, so the correction measured at the start still holds and the
+    // search's residual is already the model as given's: no evaluation needed
+    let (chi2_baseline, evaluator, r_b) = if evaluator.baseline_is_affine() {
+        (chi2(&r_b), evaluator.clone(), r_b)
+    } else {
+        anchored(&evaluator, &fitted_model, model, r_b)?
+    };
     let baseline_seconds = t.elapsed().as_secs_f64();
     let crit_b = Criteria::of(&r_b, base_params.len());
 

@@ -140,6 +140,13 @@ impl Family<'_, '_> {
     pub fn model_at(&self, z: &[f64]) -> Result<Model, SimError> {
         parameters::apply(self.model, &self.params, &self.values(z)).map_err(SimError::Calibration)
     }
+
+    /// Parameter `k` if the residual is affine in it ([`Evaluator::baseline_is_affine`]).
+    fn affine_parameter(&self, k: usize) -> Option<&Free> {
+        let p = self.params.get(k)?;
+        let baseline = p.key == parameters::COLUMN_COULOMB || p.key == parameters::COLUMN_VISCOUS;
+        (baseline && self.evaluator.baseline_is_affine()).then_some(p)
+    }
 }
 
 impl Residuals for Family<'_, '_> {
@@ -158,6 +165,28 @@ impl Residuals for Family<'_, '_> {
                 .map(|p| ((p.lower - p.value) / p.scale, (p.upper - p.value) / p.scale))
                 .collect(),
         )
+    }
+
+    fn affine_column(&self, k: usize) -> Option<Vec<f64>> {
+        let p = self.affine_parameter(k)?;
+        let column = self
+            .evaluator
+            .affine_column(&p.key, self.model.column_friction.coulomb_speed)?;
+        Some(column.iter().map(|x| x * p.scale).collect())
+    }
+
+    fn learn_column(&self, k: usize, column: &[f64]) {
+        // a step clamped onto a bound differences nothing: not the column
+        if column.iter().all(|x| *x == 0.0) {
+            return;
+        }
+        if let Some(p) = self.affine_parameter(k) {
+            self.evaluator.learn_affine_column(
+                &p.key,
+                self.model.column_friction.coulomb_speed,
+                column.iter().map(|x| x / p.scale).collect(),
+            );
+        }
     }
 }
 

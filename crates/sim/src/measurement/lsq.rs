@@ -41,6 +41,64 @@ pub trait Residuals: Sync {
     fn bounds(&self) -> Option<Vec<(f64, f64)>> {
         None
     }
+
+    /// The Jacobian column of unknown `k` (in z) if the residual is known to be affine in it,
+    /// with the same column at every point, and that column has been learnt
+    /// ([`Residuals::learn_column`]); such a column is not differenced again.
+    fn affine_column(&self, _k: usize) -> Option<Vec<f64>> {
+        None
+    }
+
+    /// A forward- or backward-difference column of unknown `k` (in z), offered for
+    /// [`Residuals::affine_column`] to answer from next time; ignored unless the residual is
+    /// affine in that unknown.
+    fn learn_column(&self, _k: usize, _column: &[f64]) {}
+}
+
+/// Difference columns at `z` with a step `steps[k]` per unknown, every perturbed point in one
+/// batch through `evaluate`; a column the problem knows ([`Residuals::affine_column`]) is
+/// taken as it is, and every differenced one is offered to it ([`Residuals::learn_column`]).
+/// `r0` is the residual at `z`, evaluated first (in the same batch) if not given.
+fn difference_columns<R: Residuals>(
+    problem: &R,
+    evaluate: impl FnOnce(&[Vec<f64>]) -> Option<Vec<Vec<f64>>>,
+    z: &[f64],
+    r0: Option<&[f64]>,
+    steps: &[f64],
+) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    let mut cols: Vec<Option<Vec<f64>>> = (0..z.len()).map(|k| problem.affine_column(k)).collect();
+    let todo: Vec<usize> = (0..z.len()).filter(|&k| cols[k].is_none()).collect();
+    let mut points = Vec::with_capacity(todo.len() + 1);
+    if r0.is_none() {
+        points.push(z.to_vec());
+    }
+    for &k in &todo {
+        let mut q = z.to_vec();
+        q[k] += steps[k];
+        points.push(q);
+    }
+    let mut r = if points.is_empty() {
+        Vec::new()
+    } else {
+        evaluate(&points)?
+    };
+    let r0 = match r0 {
+        Some(r0) => r0.to_vec(),
+        None => r.remove(0),
+    };
+    for (&k, rk) in todo.iter().zip(&r) {
+        let col: Vec<f64> = rk
+            .iter()
+            .zip(&r0)
+            .map(|(a, b)| (a - b) / steps[k])
+            .collect();
+        problem.learn_column(k, &col);
+        cols[k] = Some(col);
+    }
+    Some((
+        r0,
+        cols.into_iter().map(|c| c.unwrap_or_default()).collect(),
+    ))
 }
 
 /// Solver options.
@@ -220,7 +278,6 @@ impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
             return Some(with_ridge(&sec.j));
         }
         // forward differences, backward where a forward step would leave the bounds
-        // forward differences, backward where a forward step would leave the bounds
         let steps: Vec<f64> = (0..n)
             .map(|k| {
                 if self.z[k] + h > self.bounds[k].1 {
@@ -230,15 +287,14 @@ impl<R: Residuals> LeastSquaresProblem<f64, Dyn, Dyn> for Adapter<'_, R> {
                 }
             })
             .collect();
-        let points: Vec<Vec<f64>> = (0..n)
-            .map(|k| {
-                let mut q = self.z.clone();
-                q[k] += steps[k];
-                q
-            })
-            .collect();
-        let rp = self.evaluate(&points)?;
-        let j = DMatrix::from_fn(m, n, |i, k| (rp[k][i] - r[i]) / steps[k]);
+        let (_, cols) = difference_columns(
+            self.problem,
+            |p| self.evaluate(p),
+            &self.z,
+            Some(r.as_slice()),
+            &steps,
+        )?;
+        let j = DMatrix::from_fn(m, n, |i, k| cols[k][i]);
         let full = with_ridge(&j);
         if self.opts.secant_updates > 0 {
             *secant = Some(Secant {
@@ -414,25 +470,15 @@ pub fn jacobian<R: Residuals>(
     known: Option<&[f64]>,
     step: f64,
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), SimError> {
-    let mut points = Vec::with_capacity(z.len() + 1);
-    if known.is_none() {
-        points.push(z.to_vec());
+    let mut failure = None;
+    let steps = vec![step; z.len()];
+    let evaluate = |p: &[Vec<f64>]| problem.evaluate(p).map_err(|e| failure = Some(e)).ok();
+    match difference_columns(problem, evaluate, z, known, &steps) {
+        Some(out) => Ok(out),
+        None => Err(failure.unwrap_or_else(|| {
+            SimError::Calibration("least squares: no residual for the Jacobian".into())
+        })),
     }
-    for j in 0..z.len() {
-        let mut q = z.to_vec();
-        q[j] += step;
-        points.push(q);
-    }
-    let mut r = problem.evaluate(&points)?;
-    let r0 = match known {
-        Some(r0) => r0.to_vec(),
-        None => r.remove(0),
-    };
-    let cols = r
-        .iter()
-        .map(|rj| rj.iter().zip(&r0).map(|(a, b)| (a - b) / step).collect())
-        .collect();
-    Ok((r0, cols))
 }
 
 /// (JᵀJ)⁻¹ of the columns `cols`, or `None` if singular.
@@ -681,6 +727,94 @@ mod tests {
         }
         fn bounds(&self) -> Option<Vec<(f64, f64)>> {
             Some(vec![(0.0, 10.0)])
+        }
+    }
+
+    /// r_i = z₀·(1 + t_i) + e^(z₁ t_i) − y_i: affine in z₀. With `declare`, the problem says
+    /// so and answers z₀'s column from the first one it learns; every point asked for is kept.
+    struct HalfLinear {
+        declare: bool,
+        learnt: std::sync::Mutex<Option<Vec<f64>>>,
+        asked: std::sync::Mutex<Vec<Vec<f64>>>,
+    }
+
+    impl HalfLinear {
+        fn new(declare: bool) -> Self {
+            Self {
+                declare,
+                learnt: std::sync::Mutex::new(None),
+                asked: std::sync::Mutex::new(Vec::new()),
+            }
+        }
+    }
+
+    impl Residuals for HalfLinear {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            self.asked.lock().unwrap().extend_from_slice(points);
+            Ok(points
+                .iter()
+                .map(|z| {
+                    (0..30)
+                        .map(|i| {
+                            let t = i as f64 * 0.1;
+                            let y = 0.7 * (1.0 + t) + (-0.8 * t).exp() + 1e-3 * (5.0 * t).cos();
+                            z[0] * (1.0 + t) + (z[1] * t).exp() - y
+                        })
+                        .collect()
+                })
+                .collect())
+        }
+        fn affine_column(&self, k: usize) -> Option<Vec<f64>> {
+            (self.declare && k == 0)
+                .then(|| self.learnt.lock().unwrap().clone())
+                .flatten()
+        }
+        fn learn_column(&self, k: usize, column: &[f64]) {
+            if self.declare && k == 0 {
+                self.learnt
+                    .lock()
+                    .unwrap()
+                    .get_or_insert_with(|| column.to_vec());
+            }
+        }
+    }
+
+    #[test]
+    fn an_affine_unknown_is_differenced_once_and_the_solve_is_the_same() {
+        let opts = Options {
+            coarse_restart: 0.0,
+            ..Options::default()
+        };
+        let plain = HalfLinear::new(false);
+        let affine = HalfLinear::new(true);
+        let a = solve(&plain, vec![0.0, 0.0], opts).unwrap();
+        let b = solve(&affine, vec![0.0, 0.0], opts).unwrap();
+        assert!(a.iterations >= 3, "too easy a problem: {a:?}");
+        for (x, y) in a.z.iter().zip(&b.z) {
+            assert!((x - y).abs() < 1e-9, "{:?} against {:?}", a.z, b.z);
+        }
+        // one evaluation saved per Jacobian after the first
+        assert_eq!(
+            b.evaluations + a.iterations as usize - 1,
+            a.evaluations,
+            "{a:?} {b:?}"
+        );
+        // no point with z₀ alone moved from a point evaluated before it, after the first
+        let asked = affine.asked.lock().unwrap().clone();
+        let z0_steps = asked
+            .iter()
+            .enumerate()
+            .filter(|(i, q)| {
+                asked[..*i]
+                    .iter()
+                    .any(|p| p[1] == q[1] && (q[0] - p[0] - opts.fd_step).abs() < 1e-12)
+            })
+            .count();
+        assert_eq!(z0_steps, 1, "z₀ differenced more than once");
+        let (_, ca) = jacobian(&plain, &a.z, Some(&a.residual), opts.fd_step).unwrap();
+        let (_, cb) = jacobian(&affine, &b.z, Some(&b.residual), opts.fd_step).unwrap();
+        for (x, y) in ca[0].iter().zip(&cb[0]) {
+            assert!((x - y).abs() < 1e-9, "{x} {y}");
         }
     }
 

@@ -9,6 +9,7 @@
 //! regime. Runs are simulated in parallel (rayon), for several models at once.
 
 use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
@@ -75,7 +76,15 @@ pub struct Evaluator<'a> {
     pub correction: Option<Vec<f64>>,
     /// Each simulated run's command, computed once.
     commands: BTreeMap<usize, RunCommand>,
+    /// Learnt residual columns per unit of a baseline parameter (see
+    /// [`Evaluator::baseline_is_affine`]), keyed by the parameter and the shape of the law it
+    /// scales; shared by clones, whose corrections differ by constants only.
+    affine_columns: Arc<Mutex<BTreeMap<AffineKey, Vec<f64>>>>,
 }
+
+/// A baseline parameter's key and the bits of the column Coulomb smoothing speed it was
+/// learnt with (the Coulomb torque's column is that of tanh(ω/ω_C)).
+type AffineKey = (String, u64);
 
 /// Nominal speed label of a plateau speed: rpm to 2 significant figures.
 fn rpm_label(w: f64) -> f64 {
@@ -192,6 +201,37 @@ impl<'a> Evaluator<'a> {
             labels,
             correction: None,
             commands,
+            affine_columns: Arc::default(),
+        }
+    }
+
+    /// Whether the weighted residual is affine in the baseline's column friction (Coulomb
+    /// torque and viscous coefficient, [`crate::measurement::parameters::baseline`]) with a
+    /// column that depends on nothing else: true when every item is a time-series run. Those
+    /// are driven by the measured angle ([`crate::system::ColumnDrive::Prescribed`]), so the
+    /// column's friction against the housing, a function of the commanded speed alone, enters
+    /// only the driver torque, T = … + T_C·tanh(ω/ω_C) + c·ω + (breakaway − T_C, held fixed)
+    /// terms, and none of the states; the low-pass on the torque is linear. A summary row is
+    /// a rig run under the PID driver, where the friction moves the column.
+    pub fn baseline_is_affine(&self) -> bool {
+        self.items.iter().all(|i| matches!(i, Item::Run(_)))
+    }
+
+    /// The learnt residual column of baseline parameter `key` per unit of it (SI), for a
+    /// model whose column Coulomb smoothing speed is `coulomb_speed`.
+    pub fn affine_column(&self, key: &str, coulomb_speed: f64) -> Option<Vec<f64>> {
+        let cache = self.affine_columns.lock().ok()?;
+        cache
+            .get(&(key.to_string(), coulomb_speed.to_bits()))
+            .cloned()
+    }
+
+    /// Remember `column` (per unit of `key`, SI) for [`Evaluator::affine_column`].
+    pub fn learn_affine_column(&self, key: &str, coulomb_speed: f64, column: Vec<f64>) {
+        if let Ok(mut cache) = self.affine_columns.lock() {
+            cache
+                .entry((key.to_string(), coulomb_speed.to_bits()))
+                .or_insert(column);
         }
     }
 
