@@ -65,15 +65,38 @@ impl Problem<'_> {
             .par_iter()
             .map(|&(k, s)| {
                 let mut model: Model = self.rig.model.clone();
-                model.column_friction = self.friction(&params[k]);
-                let r = self.rig.run_with(
-                    &model,
-                    Case {
-                        relief: self.relief,
-                        speed: TABLE2[s].0 * RPM,
-                    },
-                    &self.rig.solver,
-                )?;
+                let f = self.friction(&params[k]);
+                model.column_friction = f;
+                let r = self
+                    .rig
+                    .run_with(
+                        &model,
+                        Case {
+                            relief: self.relief,
+                            speed: TABLE2[s].0 * RPM,
+                        },
+                        &self.rig.solver,
+                    )
+                    .map_err(|e| match e {
+                        // which trial failed: the fit's values are in no file yet
+                        SimError::Solver {
+                            time,
+                            reason,
+                            state,
+                        } => SimError::Solver {
+                            time,
+                            reason: format!(
+                                "{reason} (Table 2 run at {} rpm, {} bar, column friction: Coulomb {} N·m, breakaway {} N·m, viscous {} N·m·s/rad)",
+                                TABLE2[s].0,
+                                self.relief / 1e5,
+                                f.coulomb,
+                                f.breakaway,
+                                f.viscous
+                            ),
+                            state,
+                        },
+                        other => other,
+                    })?;
                 Ok(0.5 * (r.torque_cw + r.torque_ccw))
             })
             .collect();

@@ -172,6 +172,10 @@ pub fn integrate<P: OdeProblem>(
             state: problem.describe(x0),
         })?;
     ode.ode_options.max_number_timesteps = settings.max_steps;
+    // diffsol gives up on a step after 10 Newton failures; each failure shrinks the step, and
+    // a stick-slip onset (column friction near its breakaway at 1 rpm, oil at 20 mm²/s)
+    // needed more. Only a step that would have failed sees the difference.
+    ode.ode_options.max_nonlinear_solver_failures = 40;
     // Newton stops at 0.5 of the error tolerance instead of diffsol's 0.2: on the rig run 11 %
     // fewer right-hand sides and 10 % fewer Jacobians, 3 % more steps, the same agreement with
     // rtol 1e-7 and Radau5 (tests/rig_checks.rs)
