@@ -302,7 +302,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
+#[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations), and 20:05 UTC with the staged multi-effect fit (203 evaluations, 0.0354 N·m); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
     let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
@@ -313,13 +313,27 @@ fn two_hidden_effects_are_both_named() {
 // Measured 2026-12-21 16:40 UTC: 26 s (diagnose 10.1 s, fit 15.3 s, 172 evaluations); seed
 // 20261214: spring asymmetry named in round 1 (75 %), backlash in round 2 (99 % of what was
 // left), medium confidence (compliance's round-1 refit leaves only 1.36× the best's residual);
-// torque RMS 0.3068 -> 0.0140 N·m (21.9×, 1.40× the noise).
+// torque RMS 0.3068 -> 0.0140 N·m (21.9×, 1.40× the noise); 20:05 UTC with the staged fit of
+// several effects: the same torque, 175 evaluations.
 /// Two hidden effects whose true model reaches the noise on this campaign (each passes alone):
 /// a direction-dependent one and the play in the column, found in two rounds.
 #[test]
 fn two_hidden_effects_spring_asymmetry_and_backlash_are_both_named_and_fitted() {
     let rig = rig();
     let effects = ["spring_asymmetry", "backlash"];
+    let o = hidden(&rig, &effects, seed() + 1, true, None);
+    check_named_and_fitted(&o, &effects);
+}
+
+// Measured 2026-12-21 20:05 UTC: about 40 s (diagnose 6 s, fit 30 s, 315 evaluations); torque
+// RMS 0.4884 -> 0.0149 N·m (32.8×, 1.49× the noise).
+/// Compliance beside spring asymmetry, both named, and fitted to the noise only by the staged,
+/// re-centred fit of several effects (src/measurement/fit.rs): the joint fit alone stops where
+/// the line air stands in for the column friction (Coulomb at 0, 0.1843 N·m).
+#[test]
+fn compliance_beside_spring_asymmetry_is_named_and_fitted_in_stages() {
+    let rig = rig();
+    let effects = ["spring_asymmetry", "compliance"];
     let o = hidden(&rig, &effects, seed() + 1, true, None);
     check_named_and_fitted(&o, &effects);
 }
@@ -339,9 +353,10 @@ fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
 }
 
 /// Pairs with a flow effect (leakage, compliance) beside spring asymmetry, diagnosed and
-/// fitted; `HYDROSTEER_PAIR=a,b` runs that pair alone.
+/// fitted; `HYDROSTEER_PAIR=a,b` runs that pair alone (the compliance pair is also the regular
+/// test `compliance_beside_spring_asymmetry_is_named_and_fitted_in_stages`).
 #[test]
-#[ignore = "fails, measured 2026-12-21 19:39 UTC with the affine baseline (51 s; 59 s before): with leakage, both named (high) after the re-anchored refits (chi2/n as given 3521 -> 785 -> 450; spring asymmetry then explains 70.1 %) and the fit passes, 0.2673 -> 0.0138 N·m (15.9 s, 181 evaluations; 250 before); with compliance, both named (high; no re-anchoring: 203.9 in the search, 208.3 as given; spring asymmetry 65.9 %) but the fit from the model as given stops in a local minimum at 0.1843 N·m (column Coulomb friction at 0), as before the change (0.1779) (docs/measurement.md)"]
+#[ignore = "slow (about 160 s with the other tests, 80 s alone); passes, measured 2026-12-21 20:05 UTC with the staged and re-centred multi-effect fit: with leakage, both named (high) after the re-anchored refits (chi2/n as given 3521 -> 785 -> 450; spring asymmetry then explains 70.1 %), fit 0.2673 -> 0.0138 N·m (438 evaluations); with compliance, both named (high; no re-anchoring: 203.9 in the search, 208.3 as given), fit 0.4884 -> 0.0149 N·m (1.49× the noise, 315 evaluations; the joint fit alone stopped at 0.1843, column Coulomb friction at 0) (docs/measurement.md)"]
 fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     let rig = rig();
     let pairs = match std::env::var("HYDROSTEER_PAIR") {

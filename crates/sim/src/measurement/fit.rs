@@ -293,7 +293,20 @@ pub fn fit(
             }
         })
         .collect();
-    let sol = lsq::solve(&family, z0, opts.lsq)?;
+    let mut sol = lsq::solve(&family, z0.clone(), opts.lsq)?;
+    if with.len() >= 2 {
+        // Several nonlinear effects together: from all magnitudes at once the solver can
+        // settle where one effect stands in for another (hidden compliance + spring asymmetry:
+        // column Coulomb friction at 0, torque 0.1843 N·m). Also fit them one at a time, in
+        // the order given, each stage from the previous one, and keep the better; then
+        // restart the solver once from the kept point, re-centred there so that its trust
+        // region starts afresh (the staged fit's last stage stopped at a cost of 7590, the
+        // restart went on to 4122; from the same point in the first centring it stopped).
+        let staged = staged_solve(&evaluator, &start, &params, with, &z0, opts)?;
+        keep_better(&mut sol, staged);
+        let polished = solve_recentred(&evaluator, &family, &sol.z, opts)?;
+        keep_better(&mut sol, polished);
+    }
     let (residual, cols) = lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.lsq.fd_step)?;
     let parameters = uncertainties(&params, &sol.z, &residual, &cols);
     let fitted = family.model_at(&sol.z)?;
@@ -324,4 +337,95 @@ pub fn fit(
         iterations: sol.iterations,
         evaluations: sol.evaluations + cols.len() + 2,
     })
+}
+
+/// The effects `with` fitted one at a time with the baseline, in the order given, each stage
+/// from where the previous one stopped (an effect's first stage starts at its `z0`); the last
+/// stage is the whole family `params` of `start`. Returns the point in `params`' coordinates.
+fn staged_solve(
+    evaluator: &Evaluator,
+    start: &Model,
+    params: &[Free],
+    with: &[String],
+    z0: &[f64],
+    opts: FitOptions,
+) -> Result<lsq::Solution, SimError> {
+    let of =
+        |p: &Free, effects: &[String]| effects.iter().any(|e| p.key.starts_with(&format!("{e}.")));
+    let is_baseline = |p: &Free| parameters::baseline(start).iter().any(|b| b.key == p.key);
+    let mut model = start.clone();
+    let (mut iterations, mut evaluations) = (0, 0);
+    let mut residual = Vec::new();
+    for k in 0..with.len() {
+        // the same parameters as `params`, in its order, re-centred on the stage's model
+        let stage: Vec<(usize, Free)> = parameters::baseline_and_effects(&model)
+            .into_iter()
+            .enumerate()
+            .filter(|(_, p)| is_baseline(p) || of(p, &with[..=k]))
+            .collect();
+        let family = Family {
+            evaluator,
+            model: &model,
+            params: stage.iter().map(|(_, p)| p.clone()).collect(),
+        };
+        let z: Vec<f64> = stage
+            .iter()
+            .map(|(j, p)| if of(p, &with[k..=k]) { z0[*j] } else { 0.0 })
+            .collect();
+        let sol = lsq::solve(&family, z, opts.lsq)?;
+        iterations += sol.iterations;
+        evaluations += sol.evaluations;
+        model = family.model_at(&sol.z)?;
+        residual = sol.residual;
+    }
+    let z = parameters::baseline_and_effects(&model)
+        .iter()
+        .zip(params)
+        .map(|(now, p)| (now.value - p.value) / p.scale)
+        .collect();
+    Ok(lsq::Solution {
+        z,
+        residual,
+        iterations,
+        evaluations,
+    })
+}
+
+/// A solve of `family`'s parameters from `z`, re-centred there (every z = 0 at the start, so
+/// the solver's first trust region is set by the scales, not by how far `z` is from the
+/// family's centre); the solution in `family`'s coordinates.
+fn solve_recentred(
+    evaluator: &Evaluator,
+    family: &Family,
+    z: &[f64],
+    opts: FitOptions,
+) -> Result<lsq::Solution, SimError> {
+    let model = family.model_at(z)?;
+    let here = Family {
+        evaluator,
+        model: &model,
+        params: parameters::baseline_and_effects(&model),
+    };
+    let mut sol = lsq::solve(&here, vec![0.0; here.params.len()], opts.lsq)?;
+    sol.z = here
+        .values(&sol.z)
+        .iter()
+        .zip(&family.params)
+        .map(|(v, p)| (v - p.value) / p.scale)
+        .collect();
+    Ok(sol)
+}
+
+/// `other` in place of `best` if its residual is smaller; the work of both counts.
+fn keep_better(best: &mut lsq::Solution, other: lsq::Solution) {
+    let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let (iterations, evaluations) = (
+        best.iterations + other.iterations,
+        best.evaluations + other.evaluations,
+    );
+    if cost(&other.residual) < cost(&best.residual) {
+        *best = other;
+    }
+    best.iterations = iterations;
+    best.evaluations = evaluations;
 }
