@@ -303,9 +303,11 @@ pub fn fit(
         // region starts afresh (the staged fit's last stage stopped at a cost of 7590, the
         // restart went on to 4122; from the same point in the first centring it stopped).
         let staged = staged_solve(&evaluator, &start, &params, with, &z0, opts)?;
-        keep_better(&mut sol, staged);
+        // compared on the residual alone, as the fit reports its error
+        let cost = |r: &[f64], _: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+        lsq::keep_better(&mut sol, staged, cost);
         let polished = solve_recentred(&evaluator, &family, &sol.z, opts)?;
-        keep_better(&mut sol, polished);
+        lsq::keep_better(&mut sol, polished, cost);
     }
     let (residual, cols) = lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.lsq.fd_step)?;
     let parameters = uncertainties(&params, &sol.z, &residual, &cols);
@@ -414,18 +416,4 @@ fn solve_recentred(
         .map(|(v, p)| (v - p.value) / p.scale)
         .collect();
     Ok(sol)
-}
-
-/// `other` in place of `best` if its residual is smaller; the work of both counts.
-fn keep_better(best: &mut lsq::Solution, other: lsq::Solution) {
-    let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
-    let (iterations, evaluations) = (
-        best.iterations + other.iterations,
-        best.evaluations + other.evaluations,
-    );
-    if cost(&other.residual) < cost(&best.residual) {
-        *best = other;
-    }
-    best.iterations = iterations;
-    best.evaluations = evaluations;
 }

@@ -394,9 +394,9 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
     Ok(best)
 }
 
-/// `again` in place of `best` if its cost is lower; every run's work counts, whichever point
-/// is kept.
-fn keep_better(best: &mut Solution, again: Solution, cost: impl Fn(&[f64], &[f64]) -> f64) {
+/// `again` in place of `best` if its cost (of residual and z) is lower; every run's work
+/// counts, whichever point is kept.
+pub fn keep_better(best: &mut Solution, again: Solution, cost: impl Fn(&[f64], &[f64]) -> f64) {
     let (iterations, evaluations) = (
         best.iterations + again.iterations,
         best.evaluations + again.evaluations,
