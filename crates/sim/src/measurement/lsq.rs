@@ -5,9 +5,10 @@
 //! Unknowns are normalised, z = (value − start) / scale, so every direction has a step of
 //! order one. The Jacobian is a forward difference of step `fd_step` in z (a backward one at an
 //! upper bound), every perturbed point evaluated in one parallel batch; the point the solver
-//! already holds is not evaluated again. A small ridge (extra residuals √ridge · z) keeps JᵀJ
-//! invertible when a parameter has no visible effect (a magnitude at zero on a bound, an
-//! effect the data do not excite). Bounds are kept by projecting every point the solver asks
+//! already holds is not evaluated again, nor a column the problem knows to be constant
+//! ([`Residuals::affine_column`]: the baseline's column friction on time series). A small
+//! ridge (extra residuals √ridge · z) keeps JᵀJ invertible when a parameter has no visible
+//! effect (a magnitude at zero on a bound, an effect the data do not excite). Bounds are kept by projecting every point the solver asks
 //! for onto them, so beyond a bound the cost is flat and the trust region turns back.
 //!
 //! Why Levenberg–Marquardt and not plain Gauss–Newton: the effects are strongly nonlinear in
