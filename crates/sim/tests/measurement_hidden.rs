@@ -301,13 +301,17 @@ fn model_against_its_own_data_has_nothing_to_explain() {
     assert!(d.named.is_empty());
 }
 
+/// The two-effect cases: `effects` hidden on the quick campaign of seed + 1, diagnosed and,
+/// with `do_fit`, fitted with all of them.
+fn hidden_pair(effects: &[&str], do_fit: bool) -> Outcome {
+    hidden(&rig(), effects, seed() + 1, do_fit, None)
+}
+
 #[test]
 #[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations), and 20:05 UTC with the staged multi-effect fit (203 evaluations, 0.0354 N·m); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
 fn two_hidden_effects_are_both_named() {
-    let rig = rig();
     let effects = ["spring_asymmetry", "pressure_friction"];
-    let o = hidden(&rig, &effects, seed() + 1, true, None);
-    check_named_and_fitted(&o, &effects);
+    check_named_and_fitted(&hidden_pair(&effects, true), &effects);
 }
 
 // Measured 2026-12-21 16:40 UTC: 26 s (diagnose 10.1 s, fit 15.3 s, 172 evaluations); seed
@@ -319,10 +323,8 @@ fn two_hidden_effects_are_both_named() {
 /// a direction-dependent one and the play in the column, found in two rounds.
 #[test]
 fn two_hidden_effects_spring_asymmetry_and_backlash_are_both_named_and_fitted() {
-    let rig = rig();
     let effects = ["spring_asymmetry", "backlash"];
-    let o = hidden(&rig, &effects, seed() + 1, true, None);
-    check_named_and_fitted(&o, &effects);
+    check_named_and_fitted(&hidden_pair(&effects, true), &effects);
 }
 
 // Measured 2026-12-21 20:05 UTC: about 40 s (diagnose 6 s, fit 30 s, 315 evaluations); torque
@@ -332,10 +334,8 @@ fn two_hidden_effects_spring_asymmetry_and_backlash_are_both_named_and_fitted() 
 /// the line air stands in for the column friction (Coulomb at 0, 0.1843 N·m).
 #[test]
 fn compliance_beside_spring_asymmetry_is_named_and_fitted_in_stages() {
-    let rig = rig();
     let effects = ["spring_asymmetry", "compliance"];
-    let o = hidden(&rig, &effects, seed() + 1, true, None);
-    check_named_and_fitted(&o, &effects);
+    check_named_and_fitted(&hidden_pair(&effects, true), &effects);
 }
 
 // Measured 2026-12-21 17:03 UTC: 12 s; named leakage then spring asymmetry (high).
@@ -346,10 +346,8 @@ fn compliance_beside_spring_asymmetry_is_named_and_fitted_in_stages() {
 /// ignored test below).
 #[test]
 fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
-    let rig = rig();
     let effects = ["spring_asymmetry", "leakage"];
-    let o = hidden(&rig, &effects, seed() + 1, false, None);
-    check_named(&o, &effects);
+    check_named(&hidden_pair(&effects, false), &effects);
 }
 
 /// Pairs with a flow effect (leakage, compliance) beside spring asymmetry, diagnosed and
@@ -358,7 +356,6 @@ fn leakage_beside_spring_asymmetry_is_re_anchored_and_both_are_named() {
 #[test]
 #[ignore = "slow (about 160 s with the other tests, 80 s alone); passes, measured 2026-12-21 20:05 UTC with the staged and re-centred multi-effect fit: with leakage, both named (high) after the re-anchored refits (chi2/n as given 3521 -> 785 -> 450; spring asymmetry then explains 70.1 %), fit 0.2673 -> 0.0138 N·m (438 evaluations); with compliance, both named (high; no re-anchoring: 203.9 in the search, 208.3 as given), fit 0.4884 -> 0.0149 N·m (1.49× the noise, 315 evaluations; the joint fit alone stopped at 0.1843, column Coulomb friction at 0) (docs/measurement.md)"]
 fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
-    let rig = rig();
     let pairs = match std::env::var("HYDROSTEER_PAIR") {
         Ok(p) => vec![p],
         Err(_) => vec![
@@ -369,7 +366,7 @@ fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
     let mut failures = Vec::new();
     for pair in &pairs {
         let effects: Vec<&str> = pair.split(',').collect();
-        let o = hidden(&rig, &effects, seed() + 1, true, None);
+        let o = hidden_pair(&effects, true);
         if !passes("PAIR", &o, &effects) {
             failures.push(pair.clone());
         }

@@ -18,7 +18,9 @@
 //! motors on the mean-value model ([`DiagnoseOptions::search_orbit`], the default): one
 //! evaluation then costs 6–7× less. Its residuals carry the model as given's discrepancy
 //! from it as a constant correction, re-measured with the model as given after the baseline
-//! fit and after the first named effect, and every decision on the level of the residual
+//! fit (only for summary tables: on time series the residual is affine in the baseline with
+//! the same columns in both models, [`Evaluator::baseline_is_affine`]) and after the first
+//! named effect, and every decision on the level of the residual
 //! (nothing to explain, a second round, the confidence) is taken on the model as given. When
 //! the first named effect scores more than 2× worse on the model as given than in the search,
 //! it is refitted in the search re-anchored there, and re-anchored again, before the second

@@ -354,7 +354,8 @@ fn staged_solve(
 ) -> Result<lsq::Solution, SimError> {
     let of =
         |p: &Free, effects: &[String]| effects.iter().any(|e| p.key.starts_with(&format!("{e}.")));
-    let is_baseline = |p: &Free| parameters::baseline(start).iter().any(|b| b.key == p.key);
+    let baseline = parameters::baseline(start);
+    let is_baseline = |p: &Free| baseline.iter().any(|b| b.key == p.key);
     let mut model = start.clone();
     let (mut iterations, mut evaluations) = (0, 0);
     let mut residual = Vec::new();
