@@ -429,8 +429,6 @@ impl Model {
                 1.0,
                 1e5,
             )?,
-            density: fluid.density,
-            viscosity: fluid.viscosity,
         };
         let vt_path = table_path(f, &raw.valve.table);
         checked(&vt_path)?;

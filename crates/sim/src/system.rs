@@ -619,7 +619,8 @@ impl System {
         let tractor = self.tractor_setup();
         let mut q = fx.flow_into;
         let q_before_valve = q;
-        self.valve.add_flows(&m.orifice, delta, &p, &mut q);
+        self.valve
+            .add_flows(&m.orifice, &m.fluid, delta, &p, &mut q);
         // orifice losses (tractor energy balance): a set of branches that conserves flow
         // dissipates −Σ p_k ΔQ_k over the nodes it changes
         let mut orifice_loss = c::<T>(0.0);
@@ -643,7 +644,7 @@ impl System {
             (n_rg, n_rg2, a_open),
             (n_lg2, n_rg2, a_short),
         ] {
-            let f = m.orifice.flow(area, dh, p[a] - p[b]);
+            let f = m.orifice.flow(&m.fluid, area, dh, p[a] - p[b]);
             q[a] -= f;
             q[b] += f;
             orifice_loss += f * (p[a] - p[b]);
@@ -1043,7 +1044,7 @@ impl System {
             if a == 0 || b == 0 {
                 let area = self.valve.table.table.at(pass.area_col, &loc);
                 let dh = self.valve.table.table.at(pass.dh_col, &loc);
-                let f = m.orifice.flow(area, dh, p[a] - p[b]);
+                let f = m.orifice.flow(&m.fluid, area, dh, p[a] - p[b]);
                 q_valve_from_p += if a == 0 { f } else { -f };
             }
         }

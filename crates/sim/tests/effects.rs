@@ -288,7 +288,7 @@ fn flow_torque_by_hand() {
             } else {
                 -50.0 * BAR
             };
-            let q = m.orifice.flow(area, dh, dp);
+            let q = m.orifice.flow(&m.fluid, area, dh, dp);
             // ρQ²/A = 2 Cq² A Δp; the opening side decides the sign (it pushes back)
             let n = vt.table.x().len();
             let ends = (

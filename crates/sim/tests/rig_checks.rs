@@ -6,6 +6,7 @@ mod common;
 
 use std::f64::consts::TAU;
 
+use hydrosteer_sim::model::Model;
 use hydrosteer_sim::profile::Profile;
 use hydrosteer_sim::reference_solver::integrate_radau5;
 use hydrosteer_sim::rig::{Case, run_system};
@@ -206,7 +207,7 @@ fn converges_in_tolerance_and_agrees_with_radau5() {
 /// trial: diffsol's default of 10 Newton failures in one step stopped this run at t = 2.318 s
 /// (found by `steer calibrate` on such a model: the failure now names the trial's values); the
 /// solver allows 40 (src/solver.rs), and the run completes with its volume balance closed.
-/// The model is written as a file: viscosity-dependent parts are set up when it is read.
+/// The model is written as a file, as `steer calibrate` read it.
 #[test]
 fn thin_oil_at_1_rpm_runs_through_the_stick_slip_onset() {
     if !common::real_tables() {
@@ -263,4 +264,63 @@ fn thin_oil_at_1_rpm_runs_through_the_stick_slip_onset() {
     );
     assert!(r.balance_error.abs() < 1e-3, "{:e}", r.balance_error);
     assert!(r.torque_cw > 0.5 && r.torque_ccw > 0.5);
+}
+
+/// Every restrictor takes the oil from the model's `fluid` at each call, so a model whose
+/// viscosity is changed in memory (as a study or a fit may) behaves exactly as the same model
+/// read from a file, and differs from the model it was copied from. Until 21 December the
+/// orifice law kept its own copy of ρ and ν, taken when the file was read, and the in-memory
+/// change reached only the effects.
+#[test]
+fn oil_viscosity_changed_in_memory_is_the_model_read_with_it() {
+    let dir = common::fixture();
+    let models = dir.path().join("sim/models");
+    let text = std::fs::read_to_string(models.join("baseline.toml")).unwrap();
+    let mut edited = 0;
+    let thin: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("viscosity = ") {
+                edited += 1;
+                "viscosity = \"20 mm²/s\"\n".to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert_eq!(edited, 1, "baseline.toml changed: update this test's edit");
+    std::fs::write(models.join("thin.toml"), thin).unwrap();
+    let base = Model::load(&models.join("baseline.toml")).unwrap();
+    let read = Model::load(&models.join("thin.toml")).unwrap();
+    assert!((read.fluid.viscosity / 20e-6 - 1.0).abs() < 1e-12);
+    let mut changed = base.clone();
+    // the value as read, to the last bit ("20 mm²/s" is 20 × 1e-6, not the literal 20e-6)
+    changed.fluid.viscosity = read.fluid.viscosity;
+    let rig = hydrosteer_sim::rig::Rig::load(&dir.path().join("sim/rig/table1.toml")).unwrap();
+    let case = Case {
+        relief: 100e5,
+        speed: 10.0 * RPM,
+    };
+    let rates = |m: &Model| {
+        let sys = rig.system(m, case).unwrap();
+        let mut x = sys.initial_state();
+        // valve open 4° towards a right turn, node pressures spread over 0.3–120 bar so that
+        // some passages are laminar and some turbulent
+        x[idx::COLUMN_ANGLE] = -4f64.to_radians();
+        for (k, v) in x[idx::PRESSURES..idx::PRESSURES + 8].iter_mut().enumerate() {
+            *v = [120e5, 100e5, 101e5, 100.5e5, 0.3e5, 100e5, 101e5, 100.5e5][k];
+        }
+        let mut dx = vec![0.0; x.len()];
+        sys.rhs_f64(&x, 0.5, &mut dx);
+        dx
+    };
+    let (b, r, c) = (rates(&base), rates(&read), rates(&changed));
+    assert_eq!(r, c, "in memory and read from the file differ");
+    let moved = (idx::PRESSURES..idx::PRESSURES + 8)
+        .filter(|&k| (b[k] - c[k]).abs() > 1e-6 * b[k].abs())
+        .count();
+    assert!(
+        moved >= 2,
+        "the viscosity moved {moved} node pressure rates"
+    );
 }

@@ -80,11 +80,11 @@ impl OrbitMotor {
             let a_out = t.at(b + col::OUT_AREA, &loc);
             let mut q_in = (p_in - p[i]) * self.leakage;
             if a_in.re() > 0.0 {
-                q_in += orifice.flow(a_in, t.at(b + col::IN_DH, &loc), p_in - p[i]);
+                q_in += orifice.flow(fluid, a_in, t.at(b + col::IN_DH, &loc), p_in - p[i]);
             }
             let mut q_out = (p[i] - p_out) * self.leakage;
             if a_out.re() > 0.0 {
-                q_out += orifice.flow(a_out, t.at(b + col::OUT_DH, &loc), p[i] - p_out);
+                q_out += orifice.flow(fluid, a_out, t.at(b + col::OUT_DH, &loc), p[i] - p_out);
             }
             let vdot = dv * omega;
             let stored = q_in - q_out - vdot;
@@ -141,8 +141,6 @@ mod tests {
         let o = Orifice {
             cq_max: 0.7,
             lambda_crit: 1000.0,
-            density: 870.0,
-            viscosity: 32e-6,
         };
         let p = [90e5, 20e5, 20e5];
         let mut dp = [0.0; 3];

@@ -7,6 +7,7 @@
 //! Ports: one hydraulic port per node named in the table (P, T, LS, LG, RG, L, R, and any
 //! other the geometry has). Parameters: the table and the [`Orifice`] law (Cq_max, λ_crit).
 
+use crate::components::hydraulic_volume::Fluid;
 use crate::components::orifice::Orifice;
 use crate::real::Real;
 use crate::valve_table::ValveTable;
@@ -36,7 +37,14 @@ impl RotaryValve {
 
     /// Add every passage flow to `q_in` (net inflow per node) at relative angle `delta` (rad).
     #[inline]
-    pub fn add_flows<T: Real>(&self, orifice: &Orifice, delta: T, p: &[T], q_in: &mut [T]) {
+    pub fn add_flows<T: Real>(
+        &self,
+        orifice: &Orifice,
+        fluid: &Fluid,
+        delta: T,
+        p: &[T],
+        q_in: &mut [T],
+    ) {
         let loc = self.table.table.locate(delta);
         for (pass, &(a, b)) in self.table.passages.iter().zip(&self.nodes) {
             let area = self.table.table.at(pass.area_col, &loc);
@@ -44,7 +52,7 @@ impl RotaryValve {
                 continue;
             }
             let dh = self.table.table.at(pass.dh_col, &loc);
-            let q = orifice.flow(area, dh, p[a] - p[b]);
+            let q = orifice.flow(fluid, area, dh, p[a] - p[b]);
             q_in[a] -= q;
             q_in[b] += q;
         }
@@ -81,15 +89,20 @@ mod tests {
         let o = Orifice {
             cq_max: 0.7,
             lambda_crit: 1000.0,
+        };
+        let oil = Fluid {
             density: 870.0,
             viscosity: 32e-6,
+            bulk_modulus: 1.6e9,
+            air_fraction: 0.0,
+            polytropic: 1.4,
         };
         let mut q = [0.0, 0.0];
-        v.add_flows(&o, -5f64.to_radians(), &[20e5, 0.0], &mut q);
+        v.add_flows(&o, &oil, -5f64.to_radians(), &[20e5, 0.0], &mut q);
         // half of the 10 mm² case in the orifice test: 2.373222e-4 m³/s
         assert!((q[1] - 2.373_222e-4).abs() < 1e-9 && q[0] == -q[1], "{q:?}");
         let mut q = [0.0, 0.0];
-        v.add_flows(&o, 5f64.to_radians(), &[20e5, 0.0], &mut q);
+        v.add_flows(&o, &oil, 5f64.to_radians(), &[20e5, 0.0], &mut q);
         assert_eq!(q, [0.0, 0.0]);
     }
 }

@@ -59,7 +59,9 @@ impl FlowTorque {
                 continue;
             }
             let dh = table.at(pass.dh_col, &loc);
-            let q = m.orifice.flow(area, dh, inputs.p[a] - inputs.p[b]);
+            let q = m
+                .orifice
+                .flow(&m.fluid, area, dh, inputs.p[a] - inputs.p[b]);
             force += q * q / area * (orientation * m.fluid.density);
         }
         force

@@ -644,8 +644,6 @@ impl TractorConfig {
             orifice: crate::components::orifice::Orifice {
                 cq_max: 0.7,
                 lambda_crit: 1000.0,
-                density: 870.0,
-                viscosity: 32e-6,
             },
             fluid: crate::components::hydraulic_volume::Fluid {
                 density: 870.0,

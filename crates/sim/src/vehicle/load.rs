@@ -312,7 +312,7 @@ impl TractorLoad {
         dx[lidx::PRIORITY_SPOOL] = self.priority.spool_rate(xpv, ports.p_p, ports.p_ls);
         let (a_cf, a_ef) = self.priority.areas(xpv);
         let dh = c::<T>(self.lines.edge_dh);
-        let q_cf = self.orifice.flow(a_cf, dh, p_pl - ports.p_p);
+        let q_cf = self.orifice.flow(&self.fluid, a_cf, dh, p_pl - ports.p_p);
         let q_excess = self.excess_flow(a_ef, p_pl - ports.p_tank);
         let pilot_dh = (4.0 * self.priority.pilot_area / std::f64::consts::PI).sqrt();
         // The pilot line has a check valve (CF → LS only, smoothed over 0.2 bar). Without it,
@@ -321,6 +321,7 @@ impl TractorLoad {
         // R → LS → P → LG → RG → R instead of into the cylinder (8 of 10 cm³/s at 2.4 bar).
         let dp_pilot = ports.p_p - ports.p_ls;
         let q_pilot = self.orifice.flow(
+            &self.fluid,
             smooth_step(dp_pilot, PILOT_CHECK_WIDTH) * self.priority.pilot_area,
             c::<T>(pilot_dh),
             dp_pilot,
@@ -364,7 +365,8 @@ impl TractorLoad {
             return c(0.0);
         }
         let a = a_ef * a_u / (a_ef * a_ef + a_u * a_u).sqrt();
-        self.orifice.flow(a, c::<T>(self.lines.edge_dh), dp)
+        self.orifice
+            .flow(&self.fluid, a, c::<T>(self.lines.edge_dh), dp)
     }
 
     /// Kinetic energy of the linkage (J) at q, q̇.
@@ -447,8 +449,6 @@ pub(crate) mod tests {
             orifice: Orifice {
                 cq_max: 0.7,
                 lambda_crit: 1000.0,
-                density: 870.0,
-                viscosity: 32e-6,
             },
             fluid: Fluid {
                 density: 870.0,
@@ -805,7 +805,9 @@ pub(crate) mod tests {
                 external_torque: 0.0,
             };
             let f = load.rates(&x, &pr, &DRIVE, &mut dx);
-            let q_load = load.orifice.flow(a_load, dh_load, p_p - p_load);
+            let q_load = load
+                .orifice
+                .flow(&load.fluid, a_load, dh_load, p_p - p_load);
             let dp = p_node.pressure_rate(&load.fluid, p_p, f.q_into_p - q_load);
             for i in 4..lidx::N {
                 x[i] += dt * dx[i];
