@@ -24,7 +24,10 @@
 //! (nothing to explain, a second round, the confidence) is taken on the model as given. When
 //! the first named effect scores more than 2× worse on the model as given than in the search,
 //! it is refitted in the search re-anchored there, and re-anchored again, before the second
-//! round ([`DiagnoseOptions::reanchor_refits`]).
+//! round ([`DiagnoseOptions::reanchor_refits`]). A best candidate that falls short of
+//! explaining in the search but removes at least a quarter of the residual above the noise is
+//! judged again at its refitted values on the model as given (one evaluation), since the
+//! search's model may carry it less well than the model does (a hidden stiction).
 //!
 //! Confidence. The residuals are weighted by the noise, so a residual at noise level has a
 //! χ²/n of 1. A candidate explains the residual when it removes at least half of its part
@@ -214,6 +217,10 @@ pub struct Diagnosis {
     /// The model with the named effects fitted (baseline-fitted model if none).
     pub model: Model,
 }
+
+/// Least fraction of the residual above the noise that a best candidate must remove in the
+/// search to be judged again on the model as given (see [`diagnose`]).
+const CONFIRM_AS_GIVEN: f64 = 0.25;
 
 fn chi2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64
@@ -627,13 +634,14 @@ pub fn diagnose(
         )?;
         let best = r1.candidates[0].clone();
         let second = r1.candidates.get(1).cloned();
-        let f1 = best.explained();
+        let mut f1 = best.explained();
         let chi2_1 = best.rss / n as f64;
         let left_ratio = second
             .as_ref()
             .map_or(f64::INFINITY, |s| s.rss / best.rss.max(1e-300));
-        let e1 = above_noise(f1, r1.rss, n);
-        let explains = e1 >= 0.5 && best.delta_bic < -10.0;
+        let mut e1 = above_noise(f1, r1.rss, n);
+        let mut delta_bic = best.delta_bic;
+        let mut explains = e1 >= 0.5 && delta_bic < -10.0;
         reasons.push(format!(
             "best candidate {} explains {:.1} % of the residual left by the baseline, {:.1} % of its part above the noise (χ²/n {:.2} → {:.2}), BIC change {:+.0}",
             best.name,
@@ -643,6 +651,33 @@ pub fn diagnose(
             chi2_1,
             best.delta_bic
         ));
+        // The search's own model may represent a candidate worse than the model as given
+        // does: a hidden stiction's refit removed 46 % of the part above the noise in the
+        // mean-value search and, at the same values, 76 % on the chamber model. So a best
+        // candidate that falls short in the search but clearly helps (at least a quarter, BIC
+        // better by 10) is judged again at its refitted values on the model as given: one
+        // evaluation, which the named branch below needs anyway.
+        let mut as_given = None;
+        if !explains
+            && e1 >= CONFIRM_AS_GIVEN
+            && delta_bic < -10.0
+            && !same_orbits(&search_model, model)
+        {
+            let best_model = refitted(&fitted_model, &best)?;
+            let r_best = residual_of(&evaluator, &best, &best_model)?;
+            let (chi2_g, ev_g, r_g) = anchored(&evaluator, &best_model, model, r_best)?;
+            let k = base_params.len() + best.parameters.len();
+            let bic_g = Criteria::of(&r_g, k).bic - crit_b.bic;
+            let e_g = above_noise(1.0 - chi2_g / chi2_baseline, chi2_baseline * n as f64, n);
+            reasons.push(format!(
+                "{} at its refitted values on the model as given: χ²/n {chi2_baseline:.2} → {chi2_g:.2}, {:.1} % of the part above the noise, BIC change {bic_g:+.0}",
+                best.name,
+                100.0 * e_g
+            ));
+            (f1, e1, delta_bic) = (1.0 - chi2_g / chi2_baseline, e_g, bic_g);
+            explains = e1 >= 0.5 && delta_bic < -10.0;
+            as_given = Some((best_model, chi2_g, ev_g, r_g));
+        }
         if let Some(s) = &second {
             reasons.push(format!(
                 "runner-up {} explains {:.1} %; it leaves {:.2}× the residual the best leaves",
@@ -657,7 +692,7 @@ pub fn diagnose(
                 "no candidate in the library explains the residual: the best, {}, removes only {:.0} % of its part above the noise (BIC change {:+.0}); the missing effect is probably outside the library — look at where the error is largest (compare) and at the residual against angle and time",
                 best.name,
                 100.0 * e1,
-                best.delta_bic
+                delta_bic
             );
             rounds.push(r1);
         } else {
@@ -665,10 +700,15 @@ pub fn diagnose(
             // as for the baseline, the level left is judged on the model as given, and the
             // second round's search is anchored there
             let chi2_1_search = chi2_1;
-            let best_model = refitted(&fitted_model, &best)?;
-            let r_best = residual_of(&evaluator, &best, &best_model)?;
-            let (mut chi2_1, mut evaluator2, mut r_best) =
-                anchored(&evaluator, &best_model, model, r_best)?;
+            let (best_model, mut chi2_1, mut evaluator2, mut r_best) = match as_given {
+                Some(g) => g,
+                None => {
+                    let best_model = refitted(&fitted_model, &best)?;
+                    let r_best = residual_of(&evaluator, &best, &best_model)?;
+                    let (c, ev, r) = anchored(&evaluator, &best_model, model, r_best)?;
+                    (best_model, c, ev, r)
+                }
+            };
             if chi2_1 != chi2_1_search {
                 reasons.push(format!(
                     "{} leaves χ²/n {chi2_1_search:.2} in the search, {chi2_1:.2} on the model as given",
