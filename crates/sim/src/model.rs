@@ -462,6 +462,23 @@ impl Model {
             )?,
             width: 0.02f64.to_radians(),
         };
+        // beyond its rows the table holds its end values, which would stand for the areas
+        // everywhere the valve can go past them: the pin stop bounds the relative angle
+        let (lo, hi) = valve_table.range();
+        let slack = 0.01f64.to_radians();
+        if lo > -pin.max_angle + slack || hi < pin.max_angle - slack {
+            return Err(SimError::Table {
+                path: vt_path.clone(),
+                message: format!(
+                    "covers {:.2}…{:.2}° but the valve turns to ±{:.2}° (valve.pin_stop in {}): regenerate it with `flowareas mesh … --range {:.0}` or more",
+                    lo.to_degrees(),
+                    hi.to_degrees(),
+                    pin.max_angle.to_degrees(),
+                    f.display(),
+                    pin.max_angle.to_degrees().ceil()
+                ),
+            });
+        }
         let spool_sleeve_friction = friction_si(&raw.valve.friction, f, "valve.friction")?;
         let column = RotaryInertia {
             inertia: si_in(

@@ -86,12 +86,73 @@ pub(crate) fn read_numeric_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>
     Ok((header, rows))
 }
 
+/// Passages every steering unit of this model's topology needs: metering in (P-LG, P-RG),
+/// out to the cylinder lines (LG-L, RG-R) and the return of the other line (L-T, R-T). Without
+/// any one of them the unit cannot steer one way; the load-sensing ones are optional.
+pub const REQUIRED_PASSAGES: [&str; 6] = ["P-LG", "P-RG", "LG-L", "RG-R", "L-T", "R-T"];
+
+/// Column suffixes of a valve table, with their units.
+const SUFFIXES: [&str; 3] = ["_area_mm2", "_perimeter_mm", "_dh_mm"];
+
+/// Every header is `angle_deg` (first) or `<A-B>` with one of [`SUFFIXES`], and none twice: a
+/// column in another unit (`_area_in2`) or a misspelt one would otherwise be left out without
+/// a word, and the passage with it.
+fn check_header(path: &Path, header: &[String]) -> Result<(), SimError> {
+    if header.first().map(String::as_str) != Some("angle_deg") {
+        return Err(table_err(path, "first column must be `angle_deg`"));
+    }
+    for (j, h) in header.iter().enumerate() {
+        if let Some(k) = header[..j].iter().position(|g| g == h) {
+            return Err(table_err(
+                path,
+                format!(
+                    "column `{h}` appears twice (columns {} and {})",
+                    k + 1,
+                    j + 1
+                ),
+            ));
+        }
+        if j == 0 {
+            continue;
+        }
+        let Some(name) = SUFFIXES.iter().find_map(|x| h.strip_suffix(x)) else {
+            return Err(table_err(
+                path,
+                format!(
+                    "column `{h}` is not a valve-table column: after `angle_deg` every column is `<A-B>_area_mm2`, `<A-B>_perimeter_mm` or `<A-B>_dh_mm` (areas in mm², lengths in mm), as `flowareas mesh` writes them"
+                ),
+            ));
+        };
+        if !header.iter().any(|g| *g == format!("{name}_area_mm2")) {
+            return Err(table_err(
+                path,
+                format!("column `{h}` has no `{name}_area_mm2` beside it"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl ValveTable {
-    /// Read a valve table; every `C_area_mm2` column needs its `C_dh_mm` (or `C_perimeter_mm`).
+    /// Read a valve table; every `C_area_mm2` column needs its `C_dh_mm` (or `C_perimeter_mm`),
+    /// the angles must increase, and [`REQUIRED_PASSAGES`] must be there.
     pub fn read(path: &Path) -> Result<Self, SimError> {
         let (header, rows) = read_numeric_csv(path)?;
-        if header.first().map(String::as_str) != Some("angle_deg") {
-            return Err(table_err(path, "first column must be `angle_deg`"));
+        check_header(path, &header)?;
+        // in the file's own terms (degrees, line numbers) before the table sees radians
+        for (k, w) in rows.windows(2).enumerate() {
+            if w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater) {
+                return Err(table_err(
+                    path,
+                    format!(
+                        "line {}: angle_deg {} is not above {} on line {}: the angles must be strictly increasing",
+                        k + 3,
+                        w[1][0],
+                        w[0][0],
+                        k + 2
+                    ),
+                ));
+            }
         }
         let col = |name: &str| header.iter().position(|h| h == name);
         let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
@@ -157,6 +218,21 @@ impl ValveTable {
         if passages.is_empty() {
             return Err(table_err(path, "no `<A-B>_area_mm2` columns"));
         }
+        let missing: Vec<&str> = REQUIRED_PASSAGES
+            .iter()
+            .copied()
+            .filter(|r| !passages.iter().any(|p| p.name == *r))
+            .collect();
+        if !missing.is_empty() {
+            return Err(table_err(
+                path,
+                format!(
+                    "no area for {}: a steering unit needs {} (LS-T, LS-L, LS-R are optional); regenerate the table with `flowareas mesh` or add the columns",
+                    missing.join(", "),
+                    REQUIRED_PASSAGES.join(", ")
+                ),
+            ));
+        }
         let x = column(0).iter().map(|d| d.to_radians()).collect();
         let table = Table1::new(x, columns, None).map_err(|m| table_err(path, m))?;
         Ok(Self {
@@ -164,6 +240,12 @@ impl ValveTable {
             table,
             passages,
         })
+    }
+
+    /// Angles the table covers (rad): first and last row.
+    pub fn range(&self) -> (f64, f64) {
+        let x = self.table.x();
+        (x[0], x[x.len() - 1])
     }
 
     /// Area (m²) of the passage named `name` at relative angle `angle` (rad), if it exists.
