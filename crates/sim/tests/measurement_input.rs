@@ -138,7 +138,7 @@ fn summary_tables_and_campaign_files_are_checked() {
     let rig = common::repo().join("sim/campaigns/short_rig.toml");
     std::fs::write(
         dir.path().join("a.csv"),
-        "time_s,sw_angle_deg\n0,0\n1,1\n2,2\n",
+        "time_s,sw_angle_deg,sw_torque_Nm\n0,0,0\n1,1,1\n2,2,1\n",
     )
     .unwrap();
     let write = |body: &str| {
@@ -172,4 +172,80 @@ fn summary_tables_and_campaign_files_are_checked() {
     assert!(e.contains("noise.sw_torque_Nm"), "{e}");
     let e = write("");
     assert!(e.contains("no [[run]]"), "{e}");
+
+    // a stated noise of zero would divide every residual by it
+    let e = write(
+        "[noise]\nsw_torque_Nm = \"0 N·m\"\n[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\n",
+    );
+    assert!(
+        e.contains("noise.sw_torque_Nm") && e.contains("above zero"),
+        "{e}"
+    );
+    // summary rows the rig cannot run (short_rig: 90° strokes, 0.05 s blend)
+    for (row, expected) in [
+        (
+            "400,100",
+            "speed_rpm 400: a 90° stroke of the rig takes 0.037 s",
+        ),
+        (
+            "50,100000",
+            "relief_bar 100000 is outside the rig's 1–400 bar",
+        ),
+        (
+            "0.001,100",
+            "speed_rpm 0.001 is outside the rig's 0.010–477 rpm",
+        ),
+    ] {
+        std::fs::write(
+            &p,
+            format!("speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n{row},1.3,1\n"),
+        )
+        .unwrap();
+        let e = write("[[summary]]\ntable = \"t.csv\"\ntorque_uncertainty = \"0.01 N·m\"\n");
+        assert!(
+            e.contains("t.csv") && e.contains("line 2") && e.contains(expected),
+            "{e}"
+        );
+    }
+}
+
+/// A time series must hold something to compare, and its angle must move like a steering
+/// wheel on a rig.
+#[test]
+fn nothing_to_compare_and_implausible_time_bases_are_errors() {
+    let e = err(
+        "time_s,sw_angle_deg\n0,0\n0.01,0.1\n0.02,0.2\n",
+        Missing::Error,
+    );
+    assert!(
+        e.contains("runs/a.csv") && e.contains("no measured channel besides"),
+        "{e}"
+    );
+    let e = err(
+        &format!("{HEAD}0,0,,0\n0.01,0.1,,1\n0.02,0.2,,2\n"),
+        Missing::Mask,
+    );
+    assert!(
+        e.contains("column `sw_torque_Nm`: every value is missing"),
+        "{e}"
+    );
+    // a 90° stroke at 10 rpm (60 °/s) sampled at 500 Hz, in seconds, then with the times
+    // divided by 1000 (90° within 1.5 ms)
+    let rows = |scale: f64| -> String {
+        (0..=750)
+            .map(|k| format!("{},{},1,0\n", k as f64 * 0.002 * scale, k as f64 * 0.12))
+            .collect()
+    };
+    read_from(
+        format!("{HEAD}{}", rows(1.0)).as_bytes(),
+        Path::new("runs/a.csv"),
+        Missing::Error,
+    )
+    .unwrap();
+    let e = err(&format!("{HEAD}{}", rows(1e-3)), Missing::Error);
+    assert!(
+        e.contains("moves 90.000° within 0.005 s, at least 3000 rpm")
+            && e.contains("are the times in seconds"),
+        "{e}"
+    );
 }

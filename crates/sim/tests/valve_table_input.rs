@@ -18,8 +18,8 @@ fn load_with(edit: impl Fn(Vec<String>) -> Vec<String>) -> String {
         .collect();
     std::fs::write(&table, edit(lines).join("\n") + "\n").unwrap();
     let err = Model::load(&dir.path().join("sim/models/baseline.toml"))
-        .err()
-        .expect("the edited table was accepted")
+        .map(|_| ())
+        .expect_err("the edited table was accepted")
         .to_string();
     assert!(err.contains("rotary_valve.csv"), "file not named: {err}");
     err

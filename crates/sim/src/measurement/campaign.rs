@@ -174,6 +174,57 @@ fn temperature(q: &Quantity, f: &Path, key: &str) -> Result<f64, SimError> {
     Ok(c)
 }
 
+/// Every summary row is a condition the rig can run: the relief pressures and speeds a rig
+/// file accepts, and a stroke longer than the rig's blend (else the run's profile does not
+/// exist and its mean torque comes out NaN).
+fn check_rows_on_rig(table: &SummaryTable, rig: &Rig) -> Result<(), SimError> {
+    let err = |line: u64, message: String| SimError::Table {
+        path: table.path.clone(),
+        message: format!("line {line}: {message}"),
+    };
+    for r in &table.rows {
+        let rpm = r.speed * 60.0 / std::f64::consts::TAU;
+        if !(RELIEF_RANGE.0..=RELIEF_RANGE.1).contains(&r.relief) {
+            return Err(err(
+                r.line,
+                format!(
+                    "relief_bar {} is outside the rig's {}–{} bar",
+                    r.relief / 1e5,
+                    RELIEF_RANGE.0 / 1e5,
+                    RELIEF_RANGE.1 / 1e5
+                ),
+            ));
+        }
+        if !(SPEED_RANGE.0..=SPEED_RANGE.1).contains(&r.speed) {
+            return Err(err(
+                r.line,
+                format!(
+                    "speed_rpm {rpm} is outside the rig's {:.3}–{:.0} rpm",
+                    SPEED_RANGE.0 * 60.0 / std::f64::consts::TAU,
+                    SPEED_RANGE.1 * 60.0 / std::f64::consts::TAU
+                ),
+            ));
+        }
+        let stroke = rig.travel / r.speed;
+        if stroke <= rig.blend {
+            return Err(err(
+                r.line,
+                format!(
+                    "speed_rpm {rpm}: a {:.0}° stroke of the rig takes {stroke:.3} s, no longer than its blend of {} s: lower the speed or the rig file's blend",
+                    rig.travel.to_degrees(),
+                    rig.blend
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Relief pressures a rig accepts (Pa), as `relief_pressures` in a rig file.
+const RELIEF_RANGE: (f64, f64) = (1e5, 400e5);
+/// Wheel speeds a rig accepts (rad/s), as `speeds` in a rig file.
+const SPEED_RANGE: (f64, f64) = (1e-3, 50.0);
+
 impl Campaign {
     /// Load a campaign and every file it names.
     pub fn load(path: &Path) -> Result<Self, SimError> {
@@ -196,6 +247,13 @@ impl Campaign {
                 }
                 Channel::SupplyFlow => si_in(q, Kind::Flow, f, &key, 0.0, 1e-2)? * 60_000.0,
             };
+            if v <= 0.0 {
+                return Err(SimError::value(
+                    f,
+                    &key,
+                    "must be above zero: every residual of the channel is divided by it; state the sensor's 1 σ (e.g. \"0.01 N·m\"), or leave the key out to have it estimated from the data",
+                ));
+            }
             noise.insert(ch, v);
         }
         let flow = |q: &Option<Quantity>, key: String| -> Result<Option<f64>, SimError> {
@@ -276,9 +334,11 @@ impl Campaign {
             unique(&name, &key("name"))?;
             let missing =
                 missing_policy(&s.missing, f, &key("missing"))?.unwrap_or(default_missing);
+            let table = summary_table::read(&dir.join(&s.table), missing)?;
+            check_rows_on_rig(&table, &rig)?;
             summaries.push(Summary {
                 name,
-                table: summary_table::read(&dir.join(&s.table), missing)?,
+                table,
                 torque_uncertainty: match &s.torque_uncertainty {
                     Some(q) => si_in(q, Kind::Torque, f, &key("torque_uncertainty"), 1e-6, 10.0)?,
                     None => {

@@ -234,12 +234,109 @@ pub fn read_from<R: std::io::Read>(
             format!("{} data rows; a time series needs at least 3", time.len()),
         ));
     }
+    let outputs: Vec<(usize, Channel)> = cols
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, c))| *c != Channel::SwAngle)
+        .map(|(slot, (_, c))| (slot, *c))
+        .collect();
+    if outputs.is_empty() {
+        return Err(table_err(
+            path,
+            format!(
+                "line 1: no measured channel besides `time_s` and `sw_angle_deg`: nothing to compare the model with; add one of {}",
+                known_columns()
+                    .into_iter()
+                    .filter(|c| c != "sw_angle_deg")
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    for (slot, c) in &outputs {
+        if values[*slot].iter().all(|v| v.is_nan()) {
+            return Err(table_err(
+                path,
+                format!(
+                    "column `{}`: every value is missing, so nothing of it can be compared; drop the column",
+                    c.column()
+                ),
+            ));
+        }
+    }
+    check_angle_speed(path, &time, &values[angle_slot(&cols)])?;
     Ok(TimeSeries {
         path: path.to_path_buf(),
         time,
         channels: cols.iter().map(|(_, c)| *c).zip(values).collect(),
         masked,
     })
+}
+
+/// Position of the driving angle among the columns read.
+fn angle_slot(cols: &[(usize, Channel)]) -> usize {
+    cols.iter()
+        .position(|(_, c)| *c == Channel::SwAngle)
+        .expect("checked on the header")
+}
+
+/// Fastest wheel speed a rig turns (rad/s), as the bound on `speeds` in a rig file.
+const MAX_SPEED: f64 = 50.0;
+/// Window over which the angle's speed is measured (s): long enough that the encoder's noise
+/// (0.001° over 2 ms is 0.5 °/s) is nothing against [`MAX_SPEED`].
+const SPEED_WINDOW: f64 = 0.005;
+
+/// The measured angle moves no faster than a steering wheel on a rig can turn: a file whose
+/// times are in milliseconds but labelled `time_s`, divided by 1000, or an angle in other
+/// units, fails here with the lines, not later in the solver or a plot. The speed is bounded
+/// from below by the angle's range over each window of [`SPEED_WINDOW`] divided by the window
+/// (sliding maximum and minimum, so linear in the samples), which also catches a whole stroke
+/// shorter than the window.
+fn check_angle_speed(path: &Path, time: &[f64], angle_deg: &[f64]) -> Result<(), SimError> {
+    use std::collections::VecDeque;
+    let (mut hi, mut lo): (VecDeque<usize>, VecDeque<usize>) = (VecDeque::new(), VecDeque::new());
+    let mut r = 0;
+    for k in 0..time.len() {
+        while r < time.len() && time[r] - time[k] <= SPEED_WINDOW {
+            while hi.back().is_some_and(|&b| angle_deg[b] <= angle_deg[r]) {
+                hi.pop_back();
+            }
+            hi.push_back(r);
+            while lo.back().is_some_and(|&b| angle_deg[b] >= angle_deg[r]) {
+                lo.pop_back();
+            }
+            lo.push_back(r);
+            r += 1;
+        }
+        while hi.front().is_some_and(|&f| f < k) {
+            hi.pop_front();
+        }
+        while lo.front().is_some_and(|&f| f < k) {
+            lo.pop_front();
+        }
+        let (Some(&a), Some(&b)) = (hi.front(), lo.front()) else {
+            continue;
+        };
+        let speed = (angle_deg[a] - angle_deg[b]).to_radians() / SPEED_WINDOW;
+        if speed > MAX_SPEED {
+            let (first, last) = (a.min(b), a.max(b));
+            return Err(table_err(
+                path,
+                format!(
+                    "data rows {}–{} (t = {} … {} s): `sw_angle_deg` moves {:.3}° within {} s, at least {:.0} rpm, beyond the {:.0} rpm a rig turns: are the times in seconds and the angle in degrees?",
+                    first + 1,
+                    last + 1,
+                    time[first],
+                    time[last],
+                    (angle_deg[a] - angle_deg[b]).abs(),
+                    SPEED_WINDOW,
+                    speed * 60.0 / std::f64::consts::TAU,
+                    MAX_SPEED * 60.0 / std::f64::consts::TAU
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Write a time series as CSV text (channels in [`Channel`] order, masked cells empty).
