@@ -55,12 +55,24 @@ pub fn check_table(table: &Path) -> Result<Freshness, SimError> {
         });
     }
     let meta_file = meta_path(table);
-    let Ok(text) = std::fs::read_to_string(&meta_file) else {
-        return Ok(Freshness::Unchecked(format!(
-            "{}: no {} beside it; cannot tell whether it is stale",
-            table.display(),
-            meta_file.display()
-        )));
+    let text = match std::fs::read_to_string(&meta_file) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Ok(Freshness::Unchecked(format!(
+                "{}: no {} beside it; cannot tell whether it is stale",
+                table.display(),
+                meta_file.display()
+            )));
+        }
+        // there but unreadable (not UTF-8, no permission): as bad as unparsable JSON
+        Err(e) => {
+            return Err(SimError::Table {
+                path: meta_file.clone(),
+                message: format!(
+                    "bad metadata: cannot read it as text ({e}); regenerate the table with `flowareas` (see README) to rewrite it"
+                ),
+            });
+        }
     };
     let meta: Meta = serde_json::from_str(&text).map_err(|e| SimError::Table {
         path: meta_file.clone(),
@@ -134,6 +146,15 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("not found")
+        );
+        // no meta: a warning; a meta that is not text: an error, not "no meta"
+        std::fs::remove_file(meta_path(&table)).unwrap();
+        assert!(matches!(check_table(&table), Ok(Freshness::Unchecked(_))));
+        std::fs::write(meta_path(&table), [0xff_u8, 0xfe, 0x00, 0x9c]).unwrap();
+        let e = check_table(&table).unwrap_err().to_string();
+        assert!(
+            e.contains("rotary_valve.meta.json") && e.contains("bad metadata"),
+            "{e}"
         );
     }
 }
