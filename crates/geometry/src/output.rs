@@ -186,6 +186,19 @@ mod tests {
         );
     }
 
+    /// An output is readable by the group and others, not private (0600) like the temporary
+    /// file it is renamed from.
+    #[cfg(unix)]
+    #[test]
+    fn written_files_are_readable_by_others() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("table.csv");
+        write_bytes_atomic(&target, b"angle_deg\n").unwrap();
+        let mode = std::fs::metadata(&target).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode & 0o044, 0o044, "mode {mode:o}");
+    }
+
     #[test]
     fn successful_write_replaces_content() {
         let dir = tempfile::tempdir().unwrap();

@@ -230,6 +230,14 @@ pub fn write_panels(path: &Path, charts: &[Chart], columns: usize) -> Result<(),
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
     let werr = |e: &dyn std::fmt::Display| PlotError::Write(name.clone(), e.to_string());
+    // Everything that can be known wrong is checked before the folder is made, so a failed
+    // picture leaves nothing behind (not even an empty output folder).
+    if !matches!(ext.as_deref(), Some("svg" | "png")) {
+        return Err(PlotError::UnknownFormat(name));
+    }
+    if let Some(empty) = charts.iter().find(|c| c.bounds().is_none()) {
+        return Err(PlotError::Empty(name, empty.title.clone()));
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -340,5 +348,36 @@ mod tests {
             Err(PlotError::UnknownFormat(_))
         ));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_failed_picture_does_not_create_its_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let empty = Chart::new("nothing", "x", "y");
+        let out = dir.path().join("pictures");
+        assert!(matches!(
+            write_chart(&out.join("e.svg"), &empty),
+            Err(PlotError::Empty(..))
+        ));
+        assert!(matches!(
+            write_chart(&out.join("e.pdf"), &sine()),
+            Err(PlotError::UnknownFormat(_))
+        ));
+        assert!(!out.exists(), "the output folder was created for nothing");
+    }
+
+    /// A picture is readable by the group and others like any other output, not private
+    /// (0600) like the temporary file it is renamed from.
+    #[cfg(unix)]
+    #[test]
+    fn pictures_are_readable_by_others() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["c.svg", "c.png"] {
+            let p = dir.path().join(name);
+            write_chart(&p, &sine()).unwrap();
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode & 0o044, 0o044, "{name}: mode {mode:o}");
+        }
     }
 }
