@@ -165,6 +165,20 @@ fn bad_input_gives_one_message_and_no_table() {
         "overlaps",
         &out,
     );
+    // The IN commutator named for OUT too: every chamber open to IN and OUT together.
+    let t = std::fs::read_to_string(&manifest).unwrap().replace(
+        "commutator_out = \"gerotor_orbit_60_commutator_out.stl\"",
+        "commutator_out = \"gerotor_orbit_60_commutator_in.stl\"",
+    );
+    std::fs::write(&bad, t).unwrap();
+    let o = run(&rotor, &stator, &["--manifest", s(&bad)]);
+    assert_fails(&o, "open to IN and OUT together", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.manifest.toml")
+            && err.contains("commutator_in and commutator_out are the same mesh"),
+        "{err}"
+    );
     // A step that does not divide a revolution.
     let o = flowareas(&[
         "gerotor",

@@ -90,10 +90,69 @@ impl GerotorSet {
                 ),
             });
         }
+        self.check_in_and_out_apart(&t)?;
         let s = summarize(&t, &self.section);
         Ok((t, s))
     }
+
+    /// A chamber open to IN and OUT at the same angle short-circuits the motor: in a working
+    /// commutation that never happens (the reference motor: 0 of 3600 angles), and a rounding
+    /// at a port edge touches a few angles at most. Beyond [`MAX_IN_AND_OUT_FRACTION`] of the
+    /// revolution it is a wrong input, almost always the commutator meshes: the same file
+    /// named twice, or IN and OUT swapped with the port-plate openings' file.
+    fn check_in_and_out_apart(&self, t: &OrbitTable) -> Result<(), GeometryError> {
+        let k = t.angles.len();
+        let per_chamber: Vec<usize> = (0..t.n)
+            .map(|c| {
+                t.opening[c]
+                    .iter()
+                    .filter(|o| o.in_area > 0.0 && o.out_area > 0.0)
+                    .count()
+            })
+            .collect();
+        // The first chamber with the most such angles (all of them, for a doubled mesh).
+        let Some((worst, &count)) = per_chamber
+            .iter()
+            .enumerate()
+            .rev()
+            .max_by_key(|(_, n)| **n)
+        else {
+            return Ok(());
+        };
+        let allowed = (MAX_IN_AND_OUT_FRACTION * k as f64).floor() as usize;
+        if count <= allowed {
+            return Ok(());
+        }
+        let m = &self.manifest;
+        let same = m.commutator_in == m.commutator_out
+            || matches!(
+                (sha256_file(&m.commutator_in), sha256_file(&m.commutator_out)),
+                (Ok(a), Ok(b)) if a == b
+            );
+        let cause = if same {
+            "commutator_in and commutator_out are the same mesh"
+        } else {
+            "the commutator meshes are probably the same part, swapped or the wrong files"
+        };
+        Err(GeometryError::InvalidGeometry {
+            path: m.path.clone(),
+            message: format!(
+                "chamber {} is open to IN and OUT together at {count} of {k} angles (at most \
+                 {allowed} allowed, {:.0} % of a revolution; a working commutation has none): \
+                 {cause}. Check [commutation] commutator_in = {} and commutator_out = {}",
+                worst + 1,
+                MAX_IN_AND_OUT_FRACTION * 100.0,
+                m.commutator_in.display(),
+                m.commutator_out.display()
+            ),
+        })
+    }
 }
+
+/// Largest fraction of a revolution's angles at which one chamber may be open to IN and OUT
+/// together before the commutation is taken for a wrong input (see
+/// `GerotorSet::check_in_and_out_apart`).
+pub const MAX_IN_AND_OUT_FRACTION: f64 = 0.02;
 
 /// What [`run`] wrote.
 #[derive(Debug, Clone)]
