@@ -28,9 +28,12 @@ use crate::error::{GeometryError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The manifest file; `A` is the `axis` entry: a `toml::Value` when reading (interpreted by
+/// [`read_axis`], whose messages say what is wrong, where serde's untagged enum only said
+/// "did not match any variant"), a [`RawAxisDecl`] when writing.
 #[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-struct RawManifest {
+struct RawManifest<A> {
     unit: String,
     interface_radius: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -39,7 +42,7 @@ struct RawManifest {
     description: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     zero: Option<RawZero>,
-    axis: RawAxisDecl,
+    axis: A,
     port: Vec<RawPort>,
 }
 
@@ -127,6 +130,104 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The `axis` entry: `"fit"`, or a table of `origin`, `direction` and optional `reference`,
+/// each 3 numbers. `Err((field, message))`.
+fn read_axis(v: &toml::Value) -> std::result::Result<(RawAxis, bool), (&'static str, String)> {
+    let fit = || RawAxis {
+        origin: [0.0; 3],
+        direction: [0.0, 0.0, 1.0],
+        reference: Some([1.0, 0.0, 0.0]),
+    };
+    let table = match v {
+        toml::Value::String(w) if w == "fit" => return Ok((fit(), true)),
+        toml::Value::Table(t) => t,
+        other => {
+            let what = match other {
+                toml::Value::String(w) => format!("'{w}'"),
+                o => format!("a {}", o.type_str()),
+            };
+            return Err((
+                "axis",
+                format!(
+                    "{what}: write axis = \"fit\" (fit the axis from the meshes) or an [axis] \
+                     table with origin and direction"
+                ),
+            ));
+        }
+    };
+    if let Some(k) = table
+        .keys()
+        .find(|k| !["origin", "direction", "reference"].contains(&k.as_str()))
+    {
+        return Err((
+            "axis",
+            format!("unknown key '{k}': [axis] takes origin, direction and reference"),
+        ));
+    }
+    let vec3 =
+        |key: &'static str| -> std::result::Result<Option<[f64; 3]>, (&'static str, String)> {
+            let field = match key {
+                "origin" => "axis.origin",
+                "direction" => "axis.direction",
+                _ => "axis.reference",
+            };
+            let Some(value) = table.get(key) else {
+                return Ok(None);
+            };
+            let bad = |what: String| {
+                (
+                    field,
+                    format!(
+                        "{what}: write 3 components [x, y, z] in mesh units, e.g. [0.0, 0.0, 1.0]"
+                    ),
+                )
+            };
+            let toml::Value::Array(items) = value else {
+                return Err(bad(format!("is a {}, not a vector", value.type_str())));
+            };
+            if items.len() != 3 {
+                return Err(bad(format!(
+                    "{value} has {} component(s), 3 expected",
+                    items.len()
+                )));
+            }
+            let mut out = [0.0; 3];
+            for (k, item) in items.iter().enumerate() {
+                out[k] = match item {
+                    toml::Value::Float(x) => *x,
+                    toml::Value::Integer(i) => *i as f64,
+                    other => {
+                        return Err(bad(format!(
+                            "component {} is a {}, not a number",
+                            k + 1,
+                            other.type_str()
+                        )));
+                    }
+                };
+            }
+            Ok(Some(out))
+        };
+    let missing = |field: &'static str| {
+        (
+            field,
+            "missing: an [axis] table needs origin and direction (3 numbers each), or write \
+             axis = \"fit\""
+                .to_string(),
+        )
+    };
+    let origin = vec3("origin")?.ok_or_else(|| missing("axis.origin"))?;
+    let direction = vec3("direction")?.ok_or_else(|| missing("axis.direction"))?;
+    let reference = vec3("reference")?;
+    Ok((
+        RawAxis {
+            origin,
+            direction,
+            reference,
+        },
+        false,
+    ))
+}
+
 fn normalized(a: [f64; 3]) -> Option<[f64; 3]> {
     let n = dot(a, a).sqrt();
     (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
@@ -147,7 +248,7 @@ impl Manifest {
             field: field.into(),
             message,
         };
-        let raw: RawManifest = toml::from_str(text)
+        let raw: RawManifest<toml::Value> = toml::from_str(text)
             .map_err(|e| cfg("(file)", super::params::toml_message(text, &e)))?;
         let unit = length_unit(&raw.unit).ok_or_else(|| {
             cfg(
@@ -173,32 +274,21 @@ impl Manifest {
                 "must be positive and small against the radius".into(),
             ));
         }
-        let (axis, fit_axis) = match raw.axis {
-            RawAxisDecl::Declared(a) => (a, false),
-            RawAxisDecl::Fit(w) if w == "fit" => (
-                RawAxis {
-                    origin: [0.0; 3],
-                    direction: [0.0, 0.0, 1.0],
-                    reference: Some([1.0, 0.0, 0.0]),
-                },
-                true,
-            ),
-            RawAxisDecl::Fit(w) => {
-                return Err(cfg(
-                    "axis",
-                    format!(
-                        "'{w}': write axis = \"fit\" (fit the axis from the meshes) or an [axis] \
-                         table with origin and direction"
-                    ),
-                ));
-            }
-        };
+        let (axis, fit_axis) = read_axis(&raw.axis).map_err(|(field, m)| cfg(field, m))?;
         let direction = normalized(axis.direction)
             .ok_or_else(|| cfg("axis.direction", "must be a non-zero finite vector".into()))?;
         if axis.origin.iter().any(|c| !c.is_finite()) {
             return Err(cfg("axis.origin", "must be finite".into()));
         }
         let reference = match axis.reference {
+            Some(r) if r.iter().all(|&c| c == 0.0) => {
+                return Err(cfg(
+                    "axis.reference",
+                    "is the zero vector [0, 0, 0]: give a direction across the axis that \
+                     marks the angular zero (e.g. [1.0, 0.0, 0.0]), or leave reference out"
+                        .into(),
+                ));
+            }
             Some(r) => {
                 let along = dot(r, direction);
                 let perp = [
@@ -207,7 +297,12 @@ impl Manifest {
                     r[2] - along * direction[2],
                 ];
                 normalized(perp).ok_or_else(|| {
-                    cfg("axis.reference", "must not be parallel to the axis".into())
+                    cfg(
+                        "axis.reference",
+                        "must not be parallel to the axis (nor infinite): give a direction \
+                         across it"
+                            .into(),
+                    )
                 })?
             }
             None => {
@@ -304,7 +399,7 @@ impl Manifest {
     /// The manifest as TOML text (lengths in mm, axis in mesh units).
     pub fn to_toml(&self) -> String {
         let mm = |m: f64| format!("{} mm", fmt_num(m * 1e3));
-        let raw = RawManifest {
+        let raw = RawManifest::<RawAxisDecl> {
             unit: self.unit.name.into(),
             interface_radius: mm(self.interface_radius),
             slice_depth: Some(mm(self.slice_depth)),
@@ -409,5 +504,53 @@ z_max = "19 mm"
         assert!(e.contains("overlaps"), "{e}");
         let bad = TEXT.replace("unit = \"mm\"", "unit = \"furlong\"");
         assert!(Manifest::parse(Path::new("m.toml"), &bad).is_err());
+    }
+
+    fn parse_error(text: &str) -> String {
+        Manifest::parse(Path::new("m.toml"), text)
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_bad_axis_says_what_is_wrong() {
+        let e = parse_error(&TEXT.replace("[0.0, 0.0, 2.0]", "[0.0, 1.0]"));
+        assert!(
+            e.contains("m.toml: axis.direction")
+                && e.contains("2 component(s), 3 expected")
+                && !e.contains("variant"),
+            "{e}"
+        );
+        let e = parse_error(&TEXT.replace("[0.0, 0.0, 2.0]", "[0.0, \"y\", 1.0]"));
+        assert!(e.contains("axis.direction: component 2 is a string"), "{e}");
+        let e = parse_error(&TEXT.replace("direction = [0.0, 0.0, 2.0]", ""));
+        assert!(e.contains("axis.direction: missing"), "{e}");
+        let e = parse_error(&TEXT.replace("direction =", "direction = [0.0, 0.0, 1.0]\nspin ="));
+        assert!(e.contains("unknown key 'spin'"), "{e}");
+        let zero_reference = TEXT.replace(
+            "direction = [0.0, 0.0, 2.0]",
+            "direction = [0.0, 0.0, 2.0]\nreference = [0, 0, 0]",
+        );
+        let e = parse_error(&zero_reference);
+        assert!(
+            e.contains("axis.reference: is the zero vector") && !e.contains("parallel"),
+            "{e}"
+        );
+        let parallel = zero_reference.replace("[0, 0, 0]", "[0, 0, -3]");
+        assert!(parse_error(&parallel).contains("parallel"));
+        // Integers are numbers too, and "fit" still reads.
+        let ints = TEXT.replace("[1.0, 2.0, 3.0]", "[1, 2, 3]");
+        assert_eq!(
+            Manifest::parse(Path::new("m.toml"), &ints).unwrap().origin,
+            [1.0, 2.0, 3.0]
+        );
+        let fit = TEXT.replace(
+            "[axis]\norigin = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 2.0]\n",
+            "axis = \"fit\"\n",
+        );
+        // `axis = "fit"` must precede the [[port]] tables: it is a top-level key.
+        let fit = fit.replacen("axis = \"fit\"\n", "", 1);
+        let fit = format!("axis = \"fit\"\n{fit}");
+        assert!(Manifest::parse(Path::new("m.toml"), &fit).unwrap().fit_axis);
     }
 }
