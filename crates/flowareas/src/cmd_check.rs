@@ -46,10 +46,10 @@ pub struct CheckArgs {
 /// Run the check; `Err` (one message) when a mesh cannot be used or an input is wrong.
 pub fn run(args: &CheckArgs) -> Result<(), String> {
     let report = check(args)?;
-    print!("{}", report.summary());
+    say_raw!("{}", report.summary());
     let written = report.write(&args.out).map_err(|e| e.to_string())?;
     for w in &written {
-        println!("wrote {}", w.display());
+        say!("wrote {}", w.display());
     }
     if report.usable {
         Ok(())

@@ -49,7 +49,7 @@ pub fn run(args: &GerotorArgs) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     let s = &report.summary;
-    println!(
+    say!(
         "{}: {} rows in {:.2} s; displacement {:.3} cm³/rev, filling ripple {:.2} %, \
          conservation error {:.2e}, {} angles open to IN and OUT together",
         report.csv.display(),
@@ -60,9 +60,9 @@ pub fn run(args: &GerotorArgs) -> Result<(), String> {
         s.conservation_error_max,
         s.angles_open_in_and_out
     );
-    println!("{}", report.meta.display());
+    say!("{}", report.meta.display());
     for w in &report.warnings {
-        eprintln!("flowareas: warning: {w}");
+        tell!("flowareas: warning: {w}");
     }
     Ok(())
 }
@@ -71,7 +71,7 @@ pub fn run(args: &GerotorArgs) -> Result<(), String> {
 pub fn synth(params: &Path, out_dir: &Path) -> Result<(), String> {
     let r = hydrosteer_geometry::gerotor::synth::write_reference(params, out_dir)
         .map_err(|e| e.to_string())?;
-    println!(
+    say!(
         "face width {:.4} mm, closed-form displacement {:.4} cm³/rev (chamber area {:.3} … {:.3} mm²)",
         r.width * 1e3,
         r.closed_form_displacement * 1e6,
@@ -79,7 +79,7 @@ pub fn synth(params: &Path, out_dir: &Path) -> Result<(), String> {
         r.chamber_area_extremes.1 * 1e6
     );
     for f in &r.files {
-        println!("{}", f.display());
+        say!("{}", f.display());
     }
     Ok(())
 }
@@ -221,7 +221,7 @@ pub fn plot(csv_path: &Path, out_dir: &Path) -> Result<(), String> {
     for ext in ["svg", "png"] {
         let path = out_dir.join(format!("{stem}.{ext}"));
         hydrosteer_plot::write_panels(&path, &charts, 2).map_err(|e| e.to_string())?;
-        println!("{}", path.display());
+        say!("{}", path.display());
     }
     Ok(())
 }

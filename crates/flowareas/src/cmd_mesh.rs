@@ -29,6 +29,18 @@ pub struct MeshArgs {
 /// Run `flowareas mesh`.
 pub fn run(a: &MeshArgs) -> Result<(), String> {
     let t0 = Instant::now();
+    // The sweep settings are checked before anything is read: a step that would give
+    // millions of angles must fail at once, not after the meshes are in memory.
+    let angle_count = valve::table::angles(a.step, a.range)?.len();
+    if angle_count < valve::table::MIN_TABLE_ANGLES {
+        return Err(format!(
+            "--range {}: gives {angle_count} angle; `steer` needs a table of at least {} rows \
+             to interpolate: give a range of at least one step (--step {})",
+            a.range,
+            valve::table::MIN_TABLE_ANGLES,
+            a.step
+        ));
+    }
     let manifest = a.manifest.clone().unwrap_or_else(|| {
         a.spool
             .parent()
@@ -49,7 +61,7 @@ pub fn run(a: &MeshArgs) -> Result<(), String> {
     let table =
         valve::flow_table(&a.spool, &a.sleeve, &manifest, &opts).map_err(|e| e.to_string())?;
     for w in &table.warnings {
-        eprintln!("flowareas: warning: {w}");
+        tell!("flowareas: warning: {w}");
     }
     let written = valve::write_table(
         &table,
@@ -60,7 +72,7 @@ pub fn run(a: &MeshArgs) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     let s = &table.summary;
-    println!(
+    say!(
         "openings: sleeve {:?}, spool {} grooves + {} to tank; {} angles × {} connections in {:.3} s",
         s.sleeve_per_port,
         s.spool_grooves,
@@ -70,7 +82,7 @@ pub fn run(a: &MeshArgs) -> Result<(), String> {
         t0.elapsed().as_secs_f64()
     );
     for p in written {
-        println!("wrote {}", p.display());
+        say!("wrote {}", p.display());
     }
     Ok(())
 }

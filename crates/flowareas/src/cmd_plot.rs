@@ -17,11 +17,81 @@ pub struct PlotArgs {
 pub fn run(a: &PlotArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(&a.csv)
         .map_err(|e| format!("{}: reading failed: {e}", a.csv.display()))?;
+    // The whole table is checked before anything is drawn, so a bad table names its line
+    // and leaves no folder or picture behind.
+    check_table(&a.csv, &text)?;
     let header = text.lines().next().unwrap_or("");
     if header.split(',').any(|c| c.trim() == "chamber1_volume_mm3") {
         return crate::cmd_gerotor::plot(&a.csv, &a.out);
     }
     plot_valve(&a.csv, &text, &a.out)
+}
+
+/// A table `plot` can draw: a header whose first column is `angle_deg`, at least two data
+/// rows of as many fields, every field a finite number, and the angles strictly increasing
+/// (a line drawn through unsorted angles zigzags and looks like a real curve).
+fn check_table(path: &Path, text: &str) -> Result<(), String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let headers = reader
+        .headers()
+        .map_err(|e| format!("{}:1: header row unreadable: {e}", path.display()))?
+        .clone();
+    if headers.get(0).map(str::trim) != Some("angle_deg") {
+        return Err(format!(
+            "{}:1: the first column must be angle_deg: this is not a table written by \
+             `flowareas mesh` or `flowareas gerotor`",
+            path.display()
+        ));
+    }
+    let mut rows = 0usize;
+    let mut previous_angle: Option<(f64, u64)> = None;
+    for rec in reader.records() {
+        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        if rec.len() != headers.len() {
+            return Err(format!(
+                "{}:{line}: {} fields, the header has {}: the table is cut short or edited; \
+                 write it again with flowareas",
+                path.display(),
+                rec.len(),
+                headers.len()
+            ));
+        }
+        for (i, field) in rec.iter().enumerate() {
+            let name = headers.get(i).unwrap_or("?");
+            match field.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() => {}
+                _ => {
+                    return Err(format!(
+                        "{}:{line}: column {name}: '{field}' is not a finite number",
+                        path.display()
+                    ));
+                }
+            }
+        }
+        let angle: f64 = rec[0].trim().parse().unwrap_or(f64::NAN);
+        if let Some((before, before_line)) = previous_angle
+            && angle <= before
+        {
+            return Err(format!(
+                "{}:{line}: angle_deg {angle} does not increase (line {before_line} has \
+                 {before}): the rows must be sorted by angle, each angle once",
+                path.display()
+            ));
+        }
+        previous_angle = Some((angle, line));
+        rows += 1;
+    }
+    if rows < 2 {
+        return Err(format!(
+            "{}: {rows} data row(s) below the header; a table needs at least two to draw a \
+             line: write it again with flowareas",
+            path.display()
+        ));
+    }
+    Ok(())
 }
 
 fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
@@ -80,11 +150,20 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
         "relative angle spool − sleeve (deg)",
         "hydraulic diameter (mm)",
     );
+    let mut drawn = 0;
     for (k, (_, name)) in area_cols.iter().enumerate() {
         if series[k].iter().any(|p| p.1 > 0.0) {
             chart = chart.line(name.clone(), series[k].clone());
             dchart = dchart.line(name.clone(), dh[k].clone());
+            drawn += 1;
         }
+    }
+    if drawn == 0 {
+        return Err(format!(
+            "{}: every flow area is 0 at every angle: nothing to draw (the valve never opens \
+             over this range; check the manifest's ports and the meshes)",
+            path.display()
+        ));
     }
     let mut written = Vec::new();
     for ext in ["svg", "png"] {
@@ -96,7 +175,7 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
     hydrosteer_plot::write_panels(&p, &[chart, dchart], 1).map_err(|e| e.to_string())?;
     written.push(p);
     for p in written {
-        println!("wrote {}", p.display());
+        say!("wrote {}", p.display());
     }
     Ok(())
 }

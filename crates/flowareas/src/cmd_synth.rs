@@ -36,7 +36,12 @@ pub fn run(a: &SynthArgs) -> Result<(), String> {
     }
     let params = ValveParams::parse(&a.params, &text).map_err(|e| e.to_string())?;
     let chord_error = match &a.chord_error {
-        Some(s) => Some(valve::units::parse_length(s).map_err(|m| format!("--chord-error: {m}"))?),
+        Some(s) => {
+            let c = valve::units::parse_length(s).map_err(|m| format!("--chord-error: {m}"))?;
+            valve::params::check_chord_error(c, params.interface_radius)
+                .map_err(|m| format!("--chord-error {s}: {m}"))?;
+            Some(c)
+        }
         None => None,
     };
     let opts = SynthOptions {
@@ -48,13 +53,13 @@ pub fn run(a: &SynthArgs) -> Result<(), String> {
     let v = valve::reference_valve(&params, &opts)
         .map_err(|e| format!("{}: {e}", a.params.display()))?;
     let written = valve::write_reference_valve(&v, &a.out, &opts).map_err(|e| e.to_string())?;
-    println!(
+    say!(
         "spool {} triangles, sleeve {} triangles",
         v.spool.triangle_count(),
         v.sleeve.triangle_count()
     );
     for p in written {
-        println!("wrote {}", p.display());
+        say!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -7,6 +7,9 @@
 
 use clap::{Parser, Subcommand};
 
+#[macro_use]
+mod console;
+
 mod cmd_check;
 mod cmd_gerotor;
 mod cmd_mesh;
@@ -48,7 +51,7 @@ fn main() {
         Command::Check(a) => cmd_check::run(a),
     };
     if let Err(message) = result {
-        eprintln!("flowareas: error: {message}");
+        tell!("flowareas: error: {message}");
         std::process::exit(1);
     }
 }

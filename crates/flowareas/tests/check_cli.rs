@@ -376,3 +376,21 @@ fn a_file_that_is_not_a_mesh_is_a_clear_error_and_no_report() {
     );
     assert!(!Path::new(&out_dir).join("check.json").exists());
 }
+
+#[test]
+fn an_inside_out_part_is_an_error_that_names_it() {
+    let mut flipped = spool();
+    for t in &mut flipped.triangles {
+        t.swap(1, 2);
+    }
+    let run = check(&[("spool", &flipped), ("sleeve", &sleeve())]);
+    assert_eq!(run.code, Some(1), "{}{}", run.stdout, run.stderr);
+    assert!(run.stdout.contains("verdict: NOT usable"), "{}", run.stdout);
+    assert!(
+        run.stderr.contains("spool.stl: the mesh is inside out")
+            && run.stderr.contains("flip the normals"),
+        "{}",
+        run.stderr
+    );
+    assert!(!run.stdout.contains("sleeve.stl: the mesh is inside out"));
+}

@@ -359,3 +359,121 @@ fn a_bad_manifest_names_its_field() {
         &["no_such_manifest.toml"],
     );
 }
+
+#[test]
+fn an_inside_out_spool_is_named_not_the_sleeve() {
+    let v = Valve::new();
+    let (_, l) = v.good_pair();
+    let mut spool = v.mesh("spool.stl");
+    for t in &mut spool.triangles {
+        t.swap(1, 2);
+    }
+    let p = v.path("spool_inside_out.stl");
+    write_stl(&p, &spool).unwrap();
+    let msg = v.fails(
+        &p,
+        &l,
+        &v.manifest(),
+        &[
+            "spool_inside_out.stl",
+            "spool mesh is inside out",
+            "flip the normals",
+        ],
+    );
+    assert!(
+        !msg.contains("sleeve.stl") && !msg.contains("interface_radius"),
+        "{msg}"
+    );
+    // With the axis fitted from the meshes, the orientation is checked before the fit.
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let declared = "[axis]\norigin = [0.0, 0.0, 0.0]\ndirection = [0.0, 0.0, 1.0]\nreference = [1.0, 0.0, 0.0]\n";
+    assert!(text.contains(declared), "{text}");
+    let fit = v.path("fit.manifest.toml");
+    std::fs::write(
+        &fit,
+        format!("axis = \"fit\"\n{}", text.replace(declared, "")),
+    )
+    .unwrap();
+    v.fails(
+        &p,
+        &l,
+        &fit,
+        &["spool_inside_out.stl", "spool mesh is inside out"],
+    );
+}
+
+#[test]
+fn a_stated_zero_outside_the_table_is_refused() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let with_zero = |edge: &str| {
+        // `zero` is a top-level key: before the first table.
+        format!("zero = {{ connection = \"P-LG\", edge = \"{edge}\" }}\n{text}")
+    };
+    let p = v.path("far_zero.toml");
+    std::fs::write(&p, with_zero("-200 deg")).unwrap();
+    v.fails(
+        &s,
+        &l,
+        &p,
+        &[
+            "far_zero.toml",
+            "zero.edge",
+            "-200.000°",
+            "outside the table's angles -15.000° .. 15.000°",
+        ],
+    );
+    std::fs::write(&p, with_zero("-2.5 deg")).unwrap();
+    let (ok, stderr) = v.run(&s, &l, &p);
+    assert!(ok, "{stderr}");
+}
+
+#[test]
+fn a_broken_obj_face_names_its_line() {
+    let v = Valve::new();
+    let (_, l) = v.good_pair();
+    let spool = v.mesh("spool.stl");
+    let p = v.path("spool.obj");
+    hydrosteer_geometry::mesh::write_obj(&p, &spool).unwrap();
+    let text = std::fs::read_to_string(&p).unwrap();
+    let lines = text.lines().count();
+    // Cut short in the last face line: two corners left.
+    let cut = text.trim_end();
+    let cut = &cut[..cut.rfind(' ').unwrap()];
+    let truncated = v.path("spool_truncated.obj");
+    std::fs::write(&truncated, cut).unwrap();
+    v.fails(
+        &truncated,
+        &l,
+        &v.manifest(),
+        &[
+            &format!("spool_truncated.obj:{lines}"),
+            "at least 3 corners, this one has 2",
+        ],
+    );
+    let nv = text.lines().filter(|l| l.starts_with("v ")).count();
+    let first_face = text.lines().position(|l| l.starts_with("f ")).unwrap();
+    let bad: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, line)| {
+            if i == first_face {
+                format!("f 1 2 {}", nv + 7)
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    let bad_index = v.path("spool_bad_index.obj");
+    std::fs::write(&bad_index, bad.join("\n")).unwrap();
+    v.fails(
+        &bad_index,
+        &l,
+        &v.manifest(),
+        &[
+            &format!("spool_bad_index.obj:{}", first_face + 1),
+            &format!("refers to vertex {}", nv + 7),
+        ],
+    );
+}

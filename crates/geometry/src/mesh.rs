@@ -71,6 +71,41 @@ impl Mesh {
             .sum()
     }
 
+    /// Signed volume measured from the bounding-box centre rather than the file's origin:
+    /// the same for a closed mesh, and for an open one (a scan with holes, a tube without
+    /// end faces) the missing surface then costs a fraction of the volume instead of an
+    /// amount that depends on where the part lies, so its sign still tells the orientation.
+    pub fn signed_volume_about_centre(&self) -> f64 {
+        let Some((lo, hi)) = self.bounding_box() else {
+            return 0.0;
+        };
+        let c = [
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0,
+        ];
+        self.triangles
+            .iter()
+            .map(|&[a, b, t]| {
+                let at = |i: u32| {
+                    let v = self.vertices[i as usize];
+                    [v[0] - c[0], v[1] - c[1], v[2] - c[2]]
+                };
+                let (p, q, r) = (at(a), at(b), at(t));
+                (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
+                    + p[2] * (q[0] * r[1] - q[1] * r[0]))
+                    / 6.0
+            })
+            .sum()
+    }
+
+    /// Whether the triangles face inward (wound clockwise seen from outside, normals into the
+    /// material): the enclosed volume is negative. Such a mesh reads as a hollow around
+    /// the part, so its radii and openings mean the opposite of what they seem.
+    pub fn is_inside_out(&self) -> bool {
+        self.signed_volume_about_centre() < 0.0
+    }
+
     /// Apply `f` to every vertex (a rigid motion, a change of unit).
     pub fn transform(&mut self, f: impl Fn([f64; 3]) -> [f64; 3]) {
         for v in &mut self.vertices {
@@ -90,6 +125,12 @@ impl Mesh {
         );
     }
 }
+
+/// What to do about an inside-out mesh ([`Mesh::is_inside_out`]), for error messages.
+pub const INSIDE_OUT_ADVICE: &str = "its triangles are wound the wrong way round (normals point \
+     into the material, negative enclosed volume): flip the normals / reverse the winding of \
+     every triangle (e.g. MeshLab: Filters > Normals > Invert Faces Orientation) or fix the \
+     export, then run again";
 
 /// Read a mesh, choosing the reader by extension (`.stl`, `.obj`, any case).
 pub fn read_mesh(path: &Path) -> Result<Mesh> {
@@ -369,6 +410,43 @@ fn index_corners(n: usize, corner: impl Fn(usize) -> [f32; 3]) -> std::result::R
     })
 }
 
+/// One OBJ face line after its `f`: at least three corners, each `v`, `v/vt`, `v//vn` or
+/// `v/vt/vn` with a vertex index that exists (1..=`total_vertices`, or negative counting back
+/// from the `vertices_so_far` read before the line).
+fn check_obj_face<'a>(
+    corners: impl Iterator<Item = &'a str>,
+    total_vertices: usize,
+    vertices_so_far: usize,
+) -> std::result::Result<(), String> {
+    let mut count = 0;
+    for corner in corners {
+        count += 1;
+        let index = corner.split('/').next().unwrap_or("");
+        let i: i64 = index.parse().map_err(|_| {
+            format!("face corner {count} '{corner}' does not start with a vertex index")
+        })?;
+        let exists = if i > 0 {
+            i as u64 <= total_vertices as u64
+        } else {
+            i < 0 && i.unsigned_abs() <= vertices_so_far as u64
+        };
+        if !exists {
+            return Err(format!(
+                "face corner {count} refers to vertex {i}, but the file has {total_vertices} \
+                 vertices (indices 1..={total_vertices}, or -1 back to -{vertices_so_far} \
+                 here): the file is damaged or was cut short; export the part again"
+            ));
+        }
+    }
+    if count < 3 {
+        return Err(format!(
+            "a face needs at least 3 corners, this one has {count}: the file is damaged or was \
+             cut short (a truncated last line?); export the part again"
+        ));
+    }
+    Ok(())
+}
+
 /// Read an OBJ file (all objects and groups merged into one mesh, polygons triangulated).
 pub fn read_obj(path: &Path) -> Result<Mesh> {
     let text = std::fs::read(path).map_err(|e| GeometryError::io(path, "reading", e))?;
@@ -382,9 +460,28 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
         path: path.into(),
         reason: format!("OBJ with bytes that are not text ({e})"),
     })?;
+    let total_vertices = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("v"))
+        .count();
+    let mut vertices_so_far = 0usize;
     for (i, raw) in text.lines().enumerate() {
         let mut words = raw.split_whitespace();
-        if let Some("v") = words.next() {
+        let keyword = words.next();
+        if keyword == Some("f") {
+            // A face is checked here, with its line: tobj would report a bad index without
+            // one, and a cut-short last face (two corners) as nothing at all.
+            check_obj_face(words, total_vertices, vertices_so_far).map_err(|message| {
+                GeometryError::Syntax {
+                    path: path.into(),
+                    line: i + 1,
+                    message,
+                }
+            })?;
+            continue;
+        }
+        if keyword == Some("v") {
+            vertices_so_far += 1;
             let coords: Vec<&str> = words.collect();
             if coords.len() < 3 {
                 return Err(GeometryError::Syntax {
@@ -629,6 +726,21 @@ mod tests {
     #[test]
     fn cube_volume_is_one() {
         assert!((cube().signed_volume() - 1.0).abs() < 1e-12);
+        assert!((cube().signed_volume_about_centre() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_flipped_cube_is_inside_out_even_far_from_the_origin_and_open() {
+        let mut m = cube();
+        assert!(!m.is_inside_out());
+        m.transform(|p| [p[0] + 100.0, p[1] - 50.0, p[2] + 30.0]);
+        // One face missing: an open mesh whose volume about the origin would be way off.
+        m.triangles.truncate(10);
+        assert!(!m.is_inside_out());
+        for t in &mut m.triangles {
+            t.swap(1, 2);
+        }
+        assert!(m.is_inside_out());
     }
 
     #[test]
@@ -679,6 +791,45 @@ mod tests {
                 assert!(message.contains("'zero' is not a number"));
             }
             other => panic!("wrong error {other}"),
+        }
+    }
+
+    #[test]
+    fn obj_faces_with_a_bad_index_or_too_few_corners_name_their_line() {
+        let good = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf -4 -2 -1\n";
+        assert_eq!(
+            parse_obj(Path::new("ok.obj"), good.as_bytes())
+                .unwrap()
+                .triangle_count(),
+            3
+        );
+        let cases = [
+            (format!("{good}f 2 3 9\n"), 8, "refers to vertex 9"),
+            (format!("{good}f 2 3 0\n"), 8, "refers to vertex 0"),
+            (
+                format!("{good}f 2 x 4\n"),
+                8,
+                "'x' does not start with a vertex index",
+            ),
+            (
+                format!("{good}f 2 3\n"),
+                8,
+                "at least 3 corners, this one has 2",
+            ),
+            (
+                good.replace("f 1 3 2", "f -5 3 2"),
+                5,
+                "refers to vertex -5",
+            ),
+        ];
+        for (text, line_no, needle) in cases {
+            match parse_obj(Path::new("bad.obj"), text.as_bytes()).unwrap_err() {
+                GeometryError::Syntax { line, message, .. } => {
+                    assert_eq!(line, line_no, "{message}");
+                    assert!(message.contains(needle), "{message}");
+                }
+                other => panic!("wrong error {other}"),
+            }
         }
     }
 

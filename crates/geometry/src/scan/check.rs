@@ -1,9 +1,10 @@
 //! The mesh-health check of `flowareas check`: everything [`health`](super::health) finds,
 //! the interface cylinder fitted, the openings extracted as the flow-area pipeline would see
 //! them, each defect located in valve coordinates (θ, z, r), and a verdict: a mesh is
-//! unusable when no interface cylinder fits, when an opening's outline is ambiguous (a hole,
-//! a non-manifold seam or a duplicate on an opening's edge), when triangles cross each other
-//! at the slicing cylinder, or (for a pair) when the parts are not coaxial or interpenetrate.
+//! unusable when it is inside out (negative enclosed volume), when no interface cylinder
+//! fits, when an opening's outline is ambiguous (a hole, a non-manifold seam or a duplicate
+//! on an opening's edge), when triangles cross each other at the slicing cylinder, or (for a
+//! pair) when the parts are not coaxial or interpenetrate.
 //! Everything else is a warning naming its place.
 
 use super::cylinder_fit::{CylinderFit, FitHint, Surface, fit_cylinder};
@@ -384,7 +385,7 @@ fn check_interfaces(
 /// Check one mesh; see the module documentation. `unit` only labels lengths in messages.
 pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: &str) -> PartCheck {
     // The topology and the interfaces do not depend on each other: both at once.
-    let (topo, (errors, mut warnings, mut places, interfaces, frame_for_places)) = rayon::join(
+    let (topo, (mut errors, mut warnings, mut places, interfaces, frame_for_places)) = rayon::join(
         || topology(mesh),
         || check_interfaces(path, mesh, role, hint, unit),
     );
@@ -474,6 +475,18 @@ pub fn check_part(path: &Path, mesh: &Mesh, role: Role, hint: &FrameHint, unit: 
             if count > 3 { "; ..." } else { "" }
         ));
         places.extend(ps);
+    }
+    if mesh.is_inside_out() {
+        // Put first: it explains the interface findings above (a bore read as an outer
+        // surface and the reverse).
+        errors.insert(
+            0,
+            format!(
+                "{}: the mesh is inside out: {}",
+                path.display(),
+                crate::mesh::INSIDE_OUT_ADVICE
+            ),
+        );
     }
     if topo.unused_vertices > 0 {
         warnings.push(format!(

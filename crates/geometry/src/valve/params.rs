@@ -311,12 +311,8 @@ impl ValveParams {
                 "must be ≥ 0 and small against the radius".into(),
             ));
         }
-        if !(p.chord_error > 0.0 && p.chord_error < 0.01 * p.interface_radius) {
-            return Err(cfg(
-                "resolution.chord_error",
-                "must be positive and below 1 % of the radius".into(),
-            ));
-        }
+        check_chord_error(p.chord_error, p.interface_radius)
+            .map_err(|m| cfg("resolution.chord_error", m))?;
         if !(p.spool_bore_radius > 0.0
             && p.spool_bore_radius < p.interface_radius - p.radial_clearance)
         {
@@ -360,4 +356,39 @@ impl ValveParams {
     pub fn spool_radius(&self) -> f64 {
         self.interface_radius - self.radial_clearance
     }
+}
+
+/// Finest chord error the generator accepts, metres (0.1 µm). `flowareas mesh` simplifies the
+/// unrolled outlines at 0.2 µm (`SweepOptions::simplify_tol`), so finer facets change no flow
+/// area; they only multiply the triangles (the meridians grow as 1/√chord error, the hole
+/// polygons too): 0.1 µm is ~3× the shipped meridians, 1e-9 mm would be ~300 000 meridians
+/// and a run without end.
+pub const MIN_CHORD_ERROR: f64 = 0.1e-6;
+
+/// Whether `chord_error` (metres) is usable on a valve of `interface_radius` (metres):
+/// at least [`MIN_CHORD_ERROR`] and below 1 % of the radius. The message says why and what
+/// the value would have meant.
+pub fn check_chord_error(chord_error: f64, interface_radius: f64) -> Result<(), String> {
+    if !(chord_error > 0.0 && chord_error < 0.01 * interface_radius) {
+        return Err(format!(
+            "{:.3e} mm: must be positive and below 1 % of the interface radius ({:.4} mm)",
+            chord_error * 1e3,
+            0.01 * interface_radius * 1e3
+        ));
+    }
+    if chord_error < MIN_CHORD_ERROR {
+        let meridians = super::tube_mesher::uniform_meridians(interface_radius, chord_error);
+        return Err(format!(
+            "{:.3e} mm is finer than the smallest allowed, {:.4} mm: it would need {meridians} \
+             meridians around the valve (the shipped 0.001 mm needs {}), hence millions of \
+             triangles, while `flowareas mesh` simplifies outlines at 0.0002 mm so the finer \
+             facets change no flow area. Use at least \"{:.4} mm\" (or --min-triangles for a \
+             large benchmark mesh)",
+            chord_error * 1e3,
+            MIN_CHORD_ERROR * 1e3,
+            super::tube_mesher::uniform_meridians(interface_radius, 1e-6),
+            MIN_CHORD_ERROR * 1e3,
+        ));
+    }
+    Ok(())
 }

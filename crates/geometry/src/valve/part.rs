@@ -147,6 +147,15 @@ impl Part {
             path: path.into(),
             message,
         };
+        // First, as it explains every later symptom: an inside-out part has its surfaces
+        // the wrong way round, so the radius and opening checks would blame the other part.
+        if part.mesh.is_inside_out() {
+            return Err(invalid(format!(
+                "the {} mesh is inside out: {}",
+                role.name(),
+                crate::mesh::INSIDE_OUT_ADVICE
+            )));
+        }
         // Round about the axis: the box across the axis is centred and as wide as the part.
         let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
         let half = [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0];

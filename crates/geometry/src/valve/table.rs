@@ -166,7 +166,8 @@ fn feature_zero(
     }
     let at = found.ok_or_else(|| {
         bad(format!(
-            "{} neither opens nor closes within ±60° of the meshes' relative position: name a              connection that has an edge",
+            "{} neither opens nor closes within ±60° of the meshes' relative position: name a \
+             connection that has an edge",
             z.connection
         ))
     })?;
@@ -491,17 +492,49 @@ impl FlowTable {
     }
 }
 
-/// Angles −range..=range by `step` (degrees); the range must be a whole number of steps.
+/// Most angles a sweep may have. At the default ±15° this is a step of 0.0003°, which moves a
+/// 17.5 mm interface by 0.09 µm: far below the chord error of any usable mesh (≥ 1 µm), so a
+/// finer step adds no information, only time (the sweep clips every connection at every
+/// angle) and memory (the step 1e-7° asked for 3·10⁸ angles, gigabytes before the first one).
+pub const MAX_ANGLES: usize = 100_001;
+
+/// Fewest angles a table written for the simulator may have: `steer` interpolates the table
+/// and refuses one with fewer than two rows, so a range of 0 (one row) would write a table it
+/// cannot use. [`angles`] itself allows the single angle of a range 0 (benchmarks time one
+/// angle that way); `flowareas mesh` checks this before sweeping.
+pub const MIN_TABLE_ANGLES: usize = 2;
+
+/// Angles −range..=range by `step` (degrees); the range must be a whole number of steps and
+/// give at most [`MAX_ANGLES`] angles. The messages name the options `--step` and `--range`
+/// of `flowareas mesh`.
 pub fn angles(step_deg: f64, range_deg: f64) -> std::result::Result<Vec<f64>, String> {
-    if !(step_deg > 0.0 && step_deg.is_finite() && (0.0..=180.0).contains(&range_deg)) {
+    if !(step_deg > 0.0 && step_deg.is_finite()) {
         return Err(format!(
-            "step {step_deg}° must be positive and range {range_deg}° in 0..180"
+            "--step {step_deg}: the angle step must be a positive number of degrees (default 0.05)"
+        ));
+    }
+    if !(0.0..=180.0).contains(&range_deg) {
+        return Err(format!(
+            "--range {range_deg}: the half range must be 0° to 180° (the table covers \
+             −range..=+range)"
         ));
     }
     let n = range_deg / step_deg;
+    // Counted in f64 first: a tiny step must be refused before anything is allocated.
+    let count = 2.0 * n.round() + 1.0;
+    if count > MAX_ANGLES as f64 {
+        return Err(format!(
+            "--step {step_deg}: over ±{range_deg}° it would give {count:.0} angles; at most \
+             {MAX_ANGLES} are allowed (a step of at least {:.2e}° here), because a finer step \
+             than that moves the interface by less than the chord error of any mesh and only \
+             costs time and memory",
+            2.0 * range_deg / (MAX_ANGLES - 1) as f64
+        ));
+    }
     if (n - n.round()).abs() > 1e-6 {
         return Err(format!(
-            "the range {range_deg}° is not a whole number of steps of {step_deg}°"
+            "--range {range_deg}: the range is not a whole number of steps of {step_deg}° \
+             (--step): choose a step that divides the range"
         ));
     }
     let n = n.round() as i64;
@@ -686,6 +719,22 @@ fn read_inputs(
     );
     let ((spool_raw, spool_sha), (sleeve_raw, sleeve_sha)) = (spool_read?, sleeve_read?);
     phase("read");
+    // Before the frame fit: an inside-out part turns its outer surface into a bore for the
+    // fit, which then blames the other part or the interface radius.
+    for (path, mesh, role) in [
+        (spool_path, &spool_raw, "spool"),
+        (sleeve_path, &sleeve_raw, "sleeve"),
+    ] {
+        if mesh.is_inside_out() {
+            return Err(GeometryError::InvalidGeometry {
+                path: path.into(),
+                message: format!(
+                    "the {role} mesh is inside out: {}",
+                    crate::mesh::INSIDE_OUT_ADVICE
+                ),
+            });
+        }
+    }
     let mut warnings = Vec::new();
     let hint = if manifest.fit_axis {
         FrameHint::default()
@@ -730,7 +779,10 @@ fn profiler() -> impl Fn(&str) {
     let t0 = std::time::Instant::now();
     move |name: &str| {
         if profile {
-            eprintln!(
+            use std::io::Write as _;
+            // A closed stderr must not abort the sweep (eprintln! would panic on EPIPE).
+            let _ = writeln!(
+                std::io::stderr(),
                 "profile: {name} done at {:.3} s",
                 t0.elapsed().as_secs_f64()
             );
@@ -992,6 +1044,27 @@ fn tabulate(
     let shift = match &manifest.zero {
         None => 0.0,
         Some(z) => {
+            // The stated edge must be an angle of the table: outside it the shift moves the
+            // whole table away from the feature (edge −200° shifted the table by 197.5° and
+            // left P-LG shut at every angle), which no user means.
+            let (first, last) = (
+                ctx.angle_list.first().copied().unwrap_or(0.0),
+                ctx.angle_list.last().copied().unwrap_or(0.0),
+            );
+            let edge_deg = z.edge.to_degrees();
+            if !(first - 1e-9..=last + 1e-9).contains(&edge_deg) {
+                return Err(GeometryError::Config {
+                    path: manifest_path.into(),
+                    field: "zero.edge".into(),
+                    message: format!(
+                        "{edge_deg:.3}° lies outside the table's angles {first:.3}° .. {last:.3}° \
+                         (--range): the edge of {} where the zero is stated must be an angle \
+                         the table shows, typically a few degrees from neutral \
+                         (e.g. edge = \"-2.5 deg\")",
+                        z.connection
+                    ),
+                });
+            }
             let r = feature_zero(z, r_i, &spool_open, &sleeve_open, &names, manifest_path)?;
             let s = r.shift_deg.to_radians();
             frame_report.zero = Some(r);
@@ -1183,6 +1256,17 @@ mod tests {
         assert_eq!(a[300], 0.0);
         assert!((a[600] - 15.0).abs() < 1e-12);
         assert!(angles(0.07, 15.0).is_err());
+    }
+
+    #[test]
+    fn too_fine_a_step_is_refused_before_allocating() {
+        let e = angles(1e-7, 15.0).unwrap_err();
+        assert!(
+            e.contains("--step") && e.contains("300000001 angles") && e.contains("100001"),
+            "{e}"
+        );
+        assert_eq!(angles(3e-4, 15.0).unwrap().len(), MAX_ANGLES);
+        assert_eq!(angles(0.05, 0.0).unwrap(), vec![0.0]);
     }
 
     /// The reference valve with `axis = "fit"` ties the two senses (symmetric bands): the
