@@ -2,6 +2,10 @@
 //! `record.json` (identity, cache key, metrics, the run's summary) and `loop.csv` (time,
 //! wheel angle and torque). Numbers are written in Rust's shortest round-trip form, so a record
 //! read back is bit-for-bit the one written (sharded + merged = unsharded).
+//!
+//! A record checks itself: `record.json` holds `loop.csv`'s row count and SHA-256 (key
+//! `loop_csv`), and reading fails when the CSV on disk does not match, so a series cut short
+//! (a full disk, a killed job, a hand edit) is never taken for a result.
 
 use std::path::Path;
 
@@ -85,25 +89,80 @@ impl LoopSeries {
     }
 }
 
+/// Key of `record.json` that holds the [`LoopCheck`] of `loop.csv`.
+const LOOP_CHECK_KEY: &str = "loop_csv";
+
+/// What `record.json` says `loop.csv` must be.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct LoopCheck {
+    /// Data rows (header excluded).
+    rows: usize,
+    /// SHA-256 of the file's bytes.
+    sha256: String,
+}
+
 impl RunRecord {
     /// Write `record.json` and `loop.csv` into `dir` (atomically, the CSV first so a folder
     /// with a record always has its series).
     pub fn write(&self, dir: &Path) -> Result<(), SimError> {
-        write_text_atomic(&dir.join("loop.csv"), &self.series.csv_text())?;
-        let json = serde_json::to_string_pretty(self).map_err(|e| err(dir, e))? + "\n";
-        write_text_atomic(&dir.join("record.json"), &json)
+        let csv = self.series.csv_text();
+        write_text_atomic(&dir.join("loop.csv"), &csv)?;
+        let check = LoopCheck {
+            rows: self.series.time_s.len(),
+            sha256: sha256_hex(csv.as_bytes()),
+        };
+        let mut json = serde_json::to_value(self).map_err(|e| err(dir, e))?;
+        json.as_object_mut()
+            .expect("a record serialises to an object")
+            .insert(
+                LOOP_CHECK_KEY.into(),
+                serde_json::to_value(check).map_err(|e| err(dir, e))?,
+            );
+        let text = serde_json::to_string_pretty(&json).map_err(|e| err(dir, e))? + "\n";
+        write_text_atomic(&dir.join("record.json"), &text)
     }
 
-    /// Read a record written by [`RunRecord::write`].
+    /// Read a record written by [`RunRecord::write`]; an error when `loop.csv` is not the
+    /// file the record was written with (row count or SHA-256 differ) or the record has no
+    /// such check (written by an older build).
     pub fn read(dir: &Path) -> Result<Self, SimError> {
         let p = dir.join("record.json");
         let text = std::fs::read_to_string(&p).map_err(|e| SimError::Io {
             path: p.clone(),
             source: e,
         })?;
-        let mut r: RunRecord =
+        let mut json: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| err(&p, format!("bad record: {e}")))?;
-        r.series = LoopSeries::read(&dir.join("loop.csv"))?;
+        let check = json
+            .as_object_mut()
+            .and_then(|o| o.remove(LOOP_CHECK_KEY))
+            .ok_or_else(|| {
+                err(
+                    &p,
+                    format!("no `{LOOP_CHECK_KEY}` check of loop.csv (written by an older build)"),
+                )
+            })?;
+        let check: LoopCheck = serde_json::from_value(check)
+            .map_err(|e| err(&p, format!("bad `{LOOP_CHECK_KEY}`: {e}")))?;
+        let mut r: RunRecord =
+            serde_json::from_value(json).map_err(|e| err(&p, format!("bad record: {e}")))?;
+        let csv_path = dir.join("loop.csv");
+        let bytes = std::fs::read(&csv_path).map_err(|e| SimError::Io {
+            path: csv_path.clone(),
+            source: e,
+        })?;
+        let sha = sha256_hex(&bytes);
+        r.series = LoopSeries::read(&csv_path)?;
+        let rows = r.series.time_s.len();
+        if rows != check.rows || sha != check.sha256 {
+            return Err(err(
+                &csv_path,
+                format!(
+                    "is not the series its record.json was written with ({rows} rows, SHA-256 {sha}; the record says {} rows, {}): the file was cut short or changed",
+                    check.rows, check.sha256
+                ),
+            ));
+        }
         // The metrics follow from the series: recomputed, so a record read back has exactly
         // the metrics of a fresh run whatever the JSON float formatting.
         let s = &r.series;

@@ -4,7 +4,9 @@
 //! `<cache>/runs/<key>/record.json` exists with that key, it is the result (the inputs are
 //! byte-for-byte those of the earlier run, with the same build); otherwise the files are
 //! written there, the simulator is called on that folder, and the record is written beside
-//! them. A failing variant does not stop the others.
+//! them. A record that does not pass its own check ([`RunRecord::read`]: a cut or edited
+//! `loop.csv`, a changed key) is a miss, said on stderr, and the variant runs again. A failing
+//! variant does not stop the others.
 
 use std::path::{Path, PathBuf};
 
@@ -54,15 +56,28 @@ pub fn run_one(
         r.labels = variant.labels.clone();
         r
     };
-    if dir.join("record.json").is_file()
-        && let Ok(r) = RunRecord::read(&dir)
-        && r.key == m.key
-    {
-        return Ok(Outcome {
-            record: named(r),
-            cached: true,
-            dir,
-        });
+    if dir.join("record.json").is_file() {
+        let why_not = match RunRecord::read(&dir) {
+            Ok(r) if r.key == m.key => {
+                return Ok(Outcome {
+                    record: named(r),
+                    cached: true,
+                    dir,
+                });
+            }
+            Ok(r) => format!(
+                "{}: record.json has key {}, not the folder's {}",
+                dir.display(),
+                r.key,
+                m.key
+            ),
+            Err(e) => e.to_string(),
+        };
+        // On stderr: a silently repeated run would hide a damaged cache.
+        eprintln!(
+            "steer: note: cached result of {} ({}) not used: {why_not}; running it again",
+            variant.id, variant.name
+        );
     }
     m.write(&dir)?;
     let out = simulate(&dir)?;
