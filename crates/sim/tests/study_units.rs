@@ -343,3 +343,132 @@ fn report_files_and_plots_from_synthetic_runs() {
     let svg = std::fs::read_to_string(out.join("loops.svg")).unwrap();
     assert!(svg.contains("baseline") && svg.contains("neutral = 4 deg"));
 }
+
+/// `loop.csv` cut to its header and 4 rows, as a full disk or a killed job leaves it.
+fn cut_loop_csv(dir: &Path) {
+    let p = dir.join("loop.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let head: Vec<&str> = text.lines().take(5).collect();
+    assert!(text.lines().count() > 5);
+    std::fs::write(&p, head.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn a_cut_cached_series_is_run_again_not_trusted() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        "[fixed]\n\"manoeuvre.duration\" = \"6 s\"\n[[parameter]]\nname = \"spring\"\nkeys = [\"spring.scale\"]\nvalues = [0.5, 2.0]\n",
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let cache = dir.path().join("cache");
+    let sim = FakeSim::new();
+    let first: Vec<Outcome> = run_all(&s, &cache, &sim, Shard::ALL)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(sim.calls(), 3);
+    cut_loop_csv(&first[2].dir);
+    let again: Vec<Outcome> = run_all(&s, &cache, &sim, Shard::ALL)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(sim.calls(), 4, "only the cut record runs again");
+    assert_eq!(
+        again.iter().map(|o| o.cached).collect::<Vec<_>>(),
+        [true, true, false]
+    );
+    assert_eq!(again[2].record.series, first[2].record.series);
+    assert_eq!(
+        again[2].record.metrics.peak_torque_Nm,
+        first[2].record.metrics.peak_torque_Nm
+    );
+    // The rewritten record is trusted again.
+    run_all(&s, &cache, &sim, Shard::ALL);
+    assert_eq!(sim.calls(), 4);
+    // The read itself says what is wrong.
+    cut_loop_csv(&first[2].dir);
+    let e = hydrosteer_sim::study::record::RunRecord::read(&first[2].dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("loop.csv") && e.contains("4 rows") && e.contains("cut short or changed"),
+        "{e}"
+    );
+    // One changed digit, same row count: also not trusted.
+    run_all(&s, &cache, &sim, Shard::ALL);
+    assert_eq!(sim.calls(), 5);
+    let csv = first[1].dir.join("loop.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let last = text.trim_end().rsplit_once(',').unwrap().0.len();
+    let mut edited = text.clone();
+    edited.replace_range(
+        last + 1..last + 2,
+        if &text[last + 1..last + 2] == "9" {
+            "8"
+        } else {
+            "9"
+        },
+    );
+    std::fs::write(&csv, edited).unwrap();
+    let r = run_all(&s, &cache, &sim, Shard::ALL);
+    assert_eq!(sim.calls(), 6);
+    assert!(!r[1].as_ref().unwrap().cached);
+}
+
+#[test]
+fn a_merge_refuses_a_cut_shard_and_an_out_that_is_a_shard() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    let p = write_sweep(
+        dir.path(),
+        "[fixed]\n\"manoeuvre.duration\" = \"6 s\"\n[[parameter]]\nname = \"spring\"\nkeys = [\"spring.scale\"]\nvalues = [0.5, 2.0]\n",
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let sim = FakeSim::new();
+    let mut dirs = Vec::new();
+    for i in 1..=2 {
+        let shard = Shard { index: i, count: 2 };
+        let d = dir.path().join(format!("s{i}"));
+        let rs: Vec<_> = run_all(&s, &dir.path().join("cache"), &sim, shard)
+            .into_iter()
+            .map(|r| r.unwrap().record)
+            .collect();
+        write_shard(&d, &s, shard, &shard.select(&s.variants()), &rs, &[]).unwrap();
+        dirs.push(d);
+    }
+    // `--merge s1 s2 --out s1`: refused before anything is written, so s1 stays shard 1/2.
+    let (records, failures) = merge(&s, &dirs).unwrap();
+    let manifest = std::fs::read(dirs[0].join("shard.json")).unwrap();
+    let e = write_shard(&dirs[0], &s, Shard::ALL, &s.variants(), &records, &failures)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shard 1/2") && e.contains("new folder"), "{e}");
+    assert_eq!(std::fs::read(dirs[0].join("shard.json")).unwrap(), manifest);
+    assert!(!dirs[0].join("variants/v001").exists());
+    // A shard rerun into its own folder and a merge into a new one are fine.
+    let shard = Shard { index: 1, count: 2 };
+    let own: Vec<_> = records
+        .iter()
+        .filter(|r| shard.select(&s.variants()).iter().any(|v| v.id == r.id))
+        .cloned()
+        .collect();
+    write_shard(&dirs[0], &s, shard, &shard.select(&s.variants()), &own, &[]).unwrap();
+    write_shard(
+        &dir.path().join("merged"),
+        &s,
+        Shard::ALL,
+        &s.variants(),
+        &records,
+        &failures,
+    )
+    .unwrap();
+    // A shard whose series was cut is not merged.
+    cut_loop_csv(&dirs[1].join("variants/v001"));
+    let e = merge(&s, &dirs).unwrap_err().to_string();
+    assert!(
+        e.contains("v001") && e.contains("shard 2/2") && e.contains("cut short"),
+        "{e}"
+    );
+}

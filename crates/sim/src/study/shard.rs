@@ -81,7 +81,38 @@ pub struct ShardManifest {
     pub failures: Vec<Failure>,
 }
 
-/// Write a run's records and `shard.json` into `out`.
+/// Refuse to write the whole sweep's result into a folder that holds one shard (i/n, n > 1)
+/// of the same sweep: that is what `--merge s1 s2 --out s1` does, and it would turn the shard
+/// into a 1/1 folder, so the shards could never be merged again. A shard of another version of
+/// the sweep file is stale and may be overwritten; so may a shard by a shard.
+fn refuse_to_replace_a_shard(out: &Path, sweep: &SweepFile, shard: Shard) -> Result<(), SimError> {
+    let p = out.join("shard.json");
+    if shard.count != 1 {
+        return Ok(());
+    }
+    let Some(old) = std::fs::read_to_string(&p)
+        .ok()
+        .and_then(|t| serde_json::from_str::<ShardManifest>(&t).ok())
+    else {
+        return Ok(());
+    };
+    if old.sweep_sha256 == sweep.sha256 && old.shard.count > 1 {
+        return Err(SimError::Output {
+            path: p,
+            message: format!(
+                "{} holds shard {}/{} of this sweep; writing the whole sweep there (as `--merge ... --out {}` would) replaces that shard: give --out a new folder (or delete this shard.json to overwrite the shard)",
+                out.display(),
+                old.shard.index,
+                old.shard.count,
+                out.display()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Write a run's records and `shard.json` into `out`. An error, before anything is written,
+/// when `out` holds a shard of the same sweep and `shard` is the whole sweep.
 pub fn write_shard(
     out: &Path,
     sweep: &SweepFile,
@@ -90,6 +121,7 @@ pub fn write_shard(
     records: &[RunRecord],
     failures: &[Failure],
 ) -> Result<(), SimError> {
+    refuse_to_replace_a_shard(out, sweep, shard)?;
     for r in records {
         r.write(&out.join("variants").join(&r.id))?;
     }
@@ -167,7 +199,16 @@ pub fn merge(
             if found[k].is_some() {
                 return Err(bad(&p, format!("variant {id} is in two shards")));
             }
-            found[k] = Some(RunRecord::read(&d.join("variants").join(id))?);
+            let record = RunRecord::read(&d.join("variants").join(id)).map_err(|e| {
+                bad(
+                    &p,
+                    format!(
+                        "variant {id} of shard {}/{}: {e}: run that shard again",
+                        m.shard.index, m.shard.count
+                    ),
+                )
+            })?;
+            found[k] = Some(record);
         }
     }
     let n = count.unwrap_or(0);
