@@ -181,6 +181,34 @@ pub struct MetricDelta {
     pub change_percent: f64,
 }
 
+/// The output name of each manoeuvre of a comparison written to `out`: its file stem (as
+/// `steer compare-designs` names them), which names `A/<name>/`, `B/<name>/`,
+/// `loops_<name>.svg/png` and the `manoeuvre` column of `metric_deltas.csv`. An error naming
+/// both files when two give the same name (e.g. `a/short_sine.toml` and `b/short_sine.toml`):
+/// the second's outputs would overwrite the first's. Renaming is the engineer's choice;
+/// numbering them here would give names that say nothing about the manoeuvre.
+pub fn manoeuvre_names(out: &Path, paths: &[PathBuf]) -> Result<Vec<String>, SimError> {
+    let mut names: Vec<String> = Vec::new();
+    for p in paths {
+        let name = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "manoeuvre".into());
+        if let Some(k) = names.iter().position(|n| *n == name) {
+            return Err(SimError::Output {
+                path: out.join("A").join(&name),
+                message: format!(
+                    "the manoeuvres {} and {} have the same name `{name}`, so their outputs (A/{name}/, B/{name}/, loops_{name}.svg, rows of metric_deltas.csv) would overwrite each other: copy one to a file with another name",
+                    paths[k].display(),
+                    p.display()
+                ),
+            });
+        }
+        names.push(name);
+    }
+    Ok(names)
+}
+
 /// Deltas of every study metric for one manoeuvre.
 pub fn metric_deltas(manoeuvre: &str, a: &RunRecord, b: &RunRecord) -> Vec<MetricDelta> {
     a.metrics
@@ -202,8 +230,24 @@ pub fn metric_deltas(manoeuvre: &str, a: &RunRecord, b: &RunRecord) -> Vec<Metri
         .collect()
 }
 
-/// Write `metric_deltas.csv` and `metric_deltas.json`.
+/// Write `metric_deltas.csv` and `metric_deltas.json`; an error, writing nothing, when a
+/// (manoeuvre, metric) pair comes twice: two manoeuvres of the same name, whose rows could
+/// not be told apart (see [`manoeuvre_names`]).
 pub fn write_deltas(out: &Path, deltas: &[MetricDelta]) -> Result<Vec<PathBuf>, SimError> {
+    for (i, d) in deltas.iter().enumerate() {
+        if deltas[..i]
+            .iter()
+            .any(|e| e.manoeuvre == d.manoeuvre && e.metric == d.metric)
+        {
+            return Err(SimError::Output {
+                path: out.join("metric_deltas.csv"),
+                message: format!(
+                    "two manoeuvres are named `{}` (the same file name in different folders?), so their rows could not be told apart: give each manoeuvre file its own name",
+                    d.manoeuvre
+                ),
+            });
+        }
+    }
     let f = |x: f64| {
         if x.is_finite() {
             format!("{x}")
@@ -287,5 +331,51 @@ mod tests {
             "{c:?}"
         );
         assert!(diff.only_in_a.is_empty() && diff.only_in_b.is_empty());
+    }
+
+    #[test]
+    fn two_manoeuvres_of_one_name_are_refused() {
+        let out = Path::new("o");
+        let names = manoeuvre_names(
+            out,
+            &[
+                PathBuf::from("a/short_sine.toml"),
+                PathBuf::from("b/ramp.toml"),
+            ],
+        )
+        .unwrap();
+        assert_eq!(names, ["short_sine", "ramp"]);
+        let e = manoeuvre_names(
+            out,
+            &[
+                PathBuf::from("a/short_sine.toml"),
+                PathBuf::from("b/short_sine.toml"),
+            ],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("a/short_sine.toml")
+                && e.contains("b/short_sine.toml")
+                && e.contains("`short_sine`"),
+            "{e}"
+        );
+        // The writer refuses rows it could not tell apart, and writes nothing.
+        let dir = tempfile::tempdir().unwrap();
+        let delta = |m: &str| MetricDelta {
+            manoeuvre: m.into(),
+            metric: "peak_torque_Nm".into(),
+            a: 1.0,
+            b: 2.0,
+            delta: 1.0,
+            change_percent: 100.0,
+        };
+        let e = write_deltas(dir.path(), &[delta("short_sine"), delta("short_sine")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`short_sine`"), "{e}");
+        assert!(!dir.path().join("metric_deltas.csv").exists());
+        write_deltas(dir.path(), &[delta("short_sine"), delta("ramp")]).unwrap();
+        assert!(dir.path().join("metric_deltas.csv").is_file());
     }
 }
