@@ -24,7 +24,8 @@
 //! - `steps`: `start` angle, `[[wheel.steps]] at = "1 s", to = "60 deg", rise = "0.2 s"`:
 //!   each a C¹ smoothstep over its rise time; steps may not overlap.
 //! - `csv`: `file` relative to the manoeuvre, columns `time_s, sw_angle_deg`, sorted, finite,
-//!   no repeated times, first time 0; a monotone cubic (Fritsch–Carlson) through the points,
+//!   no repeated times, first time 0, angles within ±3600° (the bound of every other angle
+//!   here, e.g. the sine's amplitude); a monotone cubic (Fritsch–Carlson) through the points,
 //!   with zero rate at both ends so the command starts and ends at rest.
 //!
 //! All commands except `sine` are stored as cubic Hermite pieces (t, angle, rate at each
@@ -39,6 +40,10 @@ use serde::Deserialize;
 use crate::error::SimError;
 use crate::model::read_toml;
 use crate::units::{Kind, Quantity, si_in};
+
+/// Largest |steering-wheel angle| a manoeuvre may command (rad): ten turns, far beyond any
+/// lock-to-lock; the bound of the sine's amplitude and offset, ramp targets and CSV samples.
+const MAX_WHEEL_ANGLE: f64 = 10.0 * TAU;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -231,7 +236,7 @@ impl Manoeuvre {
         };
         let angle = |q: &Option<Quantity>, key: &str| -> Result<f64, SimError> {
             match q {
-                Some(q) => si_in(q, Kind::Angle, f, key, -10.0 * TAU, 10.0 * TAU),
+                Some(q) => si_in(q, Kind::Angle, f, key, -MAX_WHEEL_ANGLE, MAX_WHEEL_ANGLE),
                 None => Ok(0.0),
             }
         };
@@ -249,7 +254,7 @@ impl Manoeuvre {
                     f,
                     "wheel.amplitude",
                     0.0,
-                    10.0 * TAU,
+                    MAX_WHEEL_ANGLE,
                 )?,
                 omega: TAU * si_in(frequency, Kind::Frequency, f, "wheel.frequency", 1e-4, 50.0)?,
                 phase: angle(phase, "wheel.phase")?,
@@ -332,8 +337,8 @@ fn ramps(f: &Path, start: f64, blend: f64, segments: &[RawSegment]) -> Result<Ve
                     Kind::Angle,
                     f,
                     &format!("{key}.to"),
-                    -10.0 * TAU,
-                    10.0 * TAU,
+                    -MAX_WHEEL_ANGLE,
+                    MAX_WHEEL_ANGLE,
                 )?;
                 let rate = si_in(
                     rate,
@@ -424,8 +429,8 @@ fn step_knots(f: &Path, start: f64, steps: &[RawStep]) -> Result<Vec<Knot>, SimE
             Kind::Angle,
             f,
             &format!("{key}.to"),
-            -10.0 * TAU,
-            10.0 * TAU,
+            -MAX_WHEEL_ANGLE,
+            MAX_WHEEL_ANGLE,
         )?;
         let last = knots.last().unwrap().t;
         if at < last {
@@ -518,7 +523,18 @@ pub fn csv_knots(path: &Path) -> Result<Vec<Knot>, SimError> {
                 ),
             ));
         }
-        pts.push((v[0], v[1].to_radians()));
+        let angle = v[1].to_radians();
+        if angle.abs() > MAX_WHEEL_ANGLE {
+            return Err(err(
+                n,
+                format!(
+                    "sw_angle_deg {} is outside ±{}° (ten turns), the bound of every manoeuvre angle: is the column in degrees?",
+                    v[1],
+                    MAX_WHEEL_ANGLE.to_degrees()
+                ),
+            ));
+        }
+        pts.push((v[0], angle));
     }
     if pts.len() < 2 {
         return Err(err(hl + 1, "at least two rows are needed".into()));
@@ -694,6 +710,14 @@ steps = [{ at = "1 s", to = "60 deg", rise = "0.2 s" }]
                 "line 2: the first time",
             ),
             ("time_s, sw_angle_deg\n0, 0, 1\n", "line 2: 3 fields"),
+            (
+                "time_s, sw_angle_deg\n0, 0\n0.01, 188372\n",
+                "line 3: sw_angle_deg 188372 is outside ±3600°",
+            ),
+            (
+                "time_s, sw_angle_deg\n0, 0\n1, 10\n2, -3600.5\n",
+                "line 4: sw_angle_deg -3600.5 is outside",
+            ),
         ] {
             write(dir.path(), "w.csv", csv);
             let e = Manoeuvre::load(&p).unwrap_err().to_string();
