@@ -173,6 +173,18 @@ fn summary_tables_and_campaign_files_are_checked() {
     let e = write("");
     assert!(e.contains("no [[run]]"), "{e}");
 
+    // names become output file names: they must stay inside the output folder
+    for (name, why) in [
+        ("../../escaped", "path separator"),
+        ("", "is empty"),
+        (".hidden", "starts with a dot"),
+        ("a..b", "`..`"),
+    ] {
+        let e = write(&format!(
+            "[[run]]\nname = {name:?}\ncsv = \"a.csv\"\nrelief = \"100 bar\"\n"
+        ));
+        assert!(e.contains("run[0].name") && e.contains(why), "{name}: {e}");
+    }
     // a stated noise of zero would divide every residual by it
     let e = write(
         "[noise]\nsw_torque_Nm = \"0 N·m\"\n[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\n",

@@ -220,6 +220,27 @@ fn check_rows_on_rig(table: &SummaryTable, rig: &Rig) -> Result<(), SimError> {
     Ok(())
 }
 
+/// A run or summary name becomes part of output file names (`runs/NAME.csv`, plots): it must
+/// stay inside the output folder and be a visible file name.
+fn check_file_name(name: &str) -> Result<(), String> {
+    let why = if name.trim().is_empty() {
+        "is empty"
+    } else if name.contains(['/', '\\']) {
+        "contains a path separator"
+    } else if name.contains("..") {
+        "contains `..`"
+    } else if name.starts_with('.') {
+        "starts with a dot"
+    } else if name.chars().any(|c| c.is_control()) {
+        "contains a control character"
+    } else {
+        return Ok(());
+    };
+    Err(format!(
+        "name `{name}` {why}: it names the run's output files, so use letters, digits, `_`, `-` (e.g. \"r100bar_10rpm\")"
+    ))
+}
+
 /// Relief pressures a rig accepts (Pa), as `relief_pressures` in a rig file.
 const RELIEF_RANGE: (f64, f64) = (1e5, 400e5);
 /// Wheel speeds a rig accepts (rad/s), as `speeds` in a rig file.
@@ -263,6 +284,7 @@ impl Campaign {
         };
         let mut names: Vec<String> = Vec::new();
         let mut unique = |name: &str, key: &str| -> Result<(), SimError> {
+            check_file_name(name).map_err(|why| SimError::value(f, key, why))?;
             if names.iter().any(|n| n == name) {
                 return Err(SimError::value(
                     f,
