@@ -112,6 +112,10 @@ impl Problem<'_> {
 
 const STEPS: [f64; 3] = [2e-3, 2e-4, 2e-3];
 
+/// Most rig runs a calibration has in flight at once: a Jacobian evaluation runs every Table 2
+/// speed at the current parameters and at each parameter's step. More worker threads idle.
+pub const PARALLEL_RUNS: usize = TABLE2.len() * (1 + STEPS.len());
+
 impl Operator for Problem<'_> {
     type Param = DVector<f64>;
     type Output = DVector<f64>;

@@ -15,6 +15,12 @@ use crate::solver::{SolverSettings, SolverStats, integrate};
 use crate::system::{RigLoad, System, idx};
 use crate::units::{Kind, Quantity, si_in};
 
+/// Lowest relief cracking pressure of a rig run (Pa): below it the rig has no load to speak
+/// of, and at 0 the relief valves never close.
+pub const RELIEF_MIN_PA: f64 = 1e5;
+/// Highest relief cracking pressure of a rig run (Pa).
+pub const RELIEF_MAX_PA: f64 = 400e5;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawRig {
@@ -136,8 +142,8 @@ impl Rig {
                     Kind::Pressure,
                     f,
                     &format!("relief_pressures[{k}]"),
-                    1e5,
-                    400e5,
+                    RELIEF_MIN_PA,
+                    RELIEF_MAX_PA,
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -156,12 +162,22 @@ impl Rig {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
-        if relief_pressures.is_empty() || speeds.is_empty() {
-            return Err(SimError::value(
-                f,
-                "relief_pressures",
-                "the matrix needs at least one pressure and one speed",
-            ));
+        for (key, values) in [("relief_pressures", &relief_pressures), ("speeds", &speeds)] {
+            if values.is_empty() {
+                return Err(SimError::value(
+                    f,
+                    key,
+                    "the matrix needs at least one pressure and one speed",
+                ));
+            }
+            // a repeated condition would run twice and write its time series twice
+            if let Some((k, j)) = first_repeat(values) {
+                return Err(SimError::value(
+                    f,
+                    &format!("{key}[{k}]"),
+                    format!("repeats {key}[{j}]; give each condition once"),
+                ));
+            }
         }
         if !(raw.solver.rtol > 0.0 && raw.solver.rtol < 0.1) {
             return Err(SimError::value(f, "solver.rtol", "must be in (0, 0.1)"));
@@ -261,6 +277,17 @@ impl Rig {
         let system = self.system(model, case)?;
         run_system(system, self.interval, settings)
     }
+}
+
+/// The first `(k, j)`, `j < k`, with `values[k]` equal to `values[j]` to a relative 1e-9 (the
+/// same quantity written in two units, e.g. "50 bar" and "5 MPa").
+fn first_repeat(values: &[f64]) -> Option<(usize, usize)> {
+    values.iter().enumerate().find_map(|(k, v)| {
+        values[..k]
+            .iter()
+            .position(|w| (v - w).abs() <= 1e-9 * v.abs().max(w.abs()))
+            .map(|j| (k, j))
+    })
 }
 
 /// Integrate a rig system and evaluate the run.

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use hydrosteer_sim::calibration::{Calibration, calibrate};
+use hydrosteer_sim::calibration::{Calibration, PARALLEL_RUNS, calibrate};
 use hydrosteer_sim::components::friction::Friction;
 use hydrosteer_sim::output::write_text_atomic;
-use hydrosteer_sim::rig::Rig;
+use hydrosteer_sim::rig::{RELIEF_MAX_PA, RELIEF_MIN_PA, Rig};
 use hydrosteer_sim::units::{Kind, Quantity};
 
 /// Replace breakaway/coulomb/viscous under `[column.friction]` in a model file's text.
@@ -63,15 +63,31 @@ fn report(c: &Calibration, relief_bar: f64) -> serde_json::Value {
 }
 
 /// `steer calibrate RUN --out DIR [--relief P] [--update-model]`.
-pub fn run(run_file: &Path, out: &Path, relief: &str, update_model: bool) -> Result<(), String> {
-    let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
+pub fn run(
+    run_file: &Path,
+    out: &Path,
+    relief: &str,
+    jobs: Option<usize>,
+    update_model: bool,
+) -> Result<(), String> {
+    // the bounds of a rig file's relief pressures: outside them the rig runs fail (0 bar) or
+    // mean nothing (a negative cracking pressure), and only after the calibration's runs
     let relief_pa = Quantity::Text(relief.to_string())
         .si(Kind::Pressure, Path::new("--relief"), "relief")
         .map_err(|e| e.to_string())?;
+    if !(RELIEF_MIN_PA..=RELIEF_MAX_PA).contains(&relief_pa) {
+        return Err(format!(
+            "--relief \"{relief}\" is out of bounds: give {} to {} bar, as in a rig file's relief_pressures",
+            RELIEF_MIN_PA / 1e5,
+            RELIEF_MAX_PA / 1e5
+        ));
+    }
+    let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
+    crate::common::pool(jobs, Some(PARALLEL_RUNS))?;
     let c = calibrate(&rig, relief_pa, 10).map_err(|e| e.to_string())?;
     let json = report(&c, relief_pa / 1e5);
     for (rpm, m, s) in &c.fit {
-        eprintln!(
+        note!(
             "steer: {rpm:>4} rpm: measured {m:.3} N·m, simulated {s:.4} N·m ({:+.2} %)",
             100.0 * (s - m) / m
         );
@@ -87,7 +103,7 @@ pub fn run(run_file: &Path, out: &Path, relief: &str, update_model: bool) -> Res
         let new = rewrite_column_friction(&text, &c.friction)
             .map_err(|e| format!("{}: {e}", path.display()))?;
         write_text_atomic(path, &new).map_err(|e| e.to_string())?;
-        eprintln!("steer: updated [column.friction] in {}", path.display());
+        note!("steer: updated [column.friction] in {}", path.display());
     }
     Ok(())
 }

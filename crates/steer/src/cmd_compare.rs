@@ -75,7 +75,7 @@ pub fn run(args: Args) -> Result<(), String> {
     write_text_atomic(&args.out.join("errors.csv"), &errors_csv(&c.errors))
         .map_err(|e| e.to_string())?;
     for f in &c.findings {
-        eprintln!("steer: {f}");
+        note!("steer: {f}");
     }
     let json = serde_json::json!({
         "model": args.model.display().to_string(),

@@ -38,8 +38,8 @@ pub struct Args {
     /// Result cache (default: OUT/cache).
     #[arg(long)]
     pub cache: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 256 (default: all cores).
+    #[arg(long, value_parser = crate::common::parse_jobs)]
     pub jobs: Option<usize>,
 }
 
@@ -81,12 +81,7 @@ fn stem(p: &Path) -> String {
 
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    if let Some(j) = args.jobs {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build_global()
-            .map_err(|e| e.to_string())?;
-    }
+    crate::common::pool(args.jobs, None)?;
     let designs = [
         design(&args.a, &args.tractor)?,
         design(&args.b, &args.tractor)?,
@@ -94,10 +89,10 @@ pub fn run(args: Args) -> Result<(), String> {
     for d in &designs {
         let fresh = ensure_tables_fresh_report(&d.tractor).map_err(|e| e.to_string())?;
         for p in &fresh.regenerated {
-            println!("regenerated {}", p.display());
+            say!("regenerated {}", p.display());
         }
         for n in &fresh.notes {
-            eprintln!("steer: note: {n}");
+            note!("steer: note: {n}");
         }
     }
     let cache = args.cache.clone().unwrap_or_else(|| args.out.join("cache"));
@@ -160,9 +155,12 @@ pub fn run(args: Args) -> Result<(), String> {
     written.extend(write_table_diff(&args.out, &ta, &tb, &diff).map_err(|e| e.to_string())?);
     for c in &diff.connections {
         if c.max_abs_diff_mm2 > 0.0 {
-            println!(
+            say!(
                 "{:>6}: max |B − A| {:.4} mm², best shift {:+.2}°, residual {:.4} mm²",
-                c.connection, c.max_abs_diff_mm2, c.best_shift_deg, c.residual_after_shift_mm2
+                c.connection,
+                c.max_abs_diff_mm2,
+                c.best_shift_deg,
+                c.residual_after_shift_mm2
             );
         }
     }
@@ -174,13 +172,17 @@ pub fn run(args: Args) -> Result<(), String> {
         ]
         .contains(&d.metric.as_str())
     }) {
-        println!(
+        say!(
             "{}: {} A {:.4} B {:.4} ({:+.1} %)",
-            d.manoeuvre, d.metric, d.a, d.b, d.change_percent
+            d.manoeuvre,
+            d.metric,
+            d.a,
+            d.b,
+            d.change_percent
         );
     }
     for p in written {
-        println!("wrote {}", p.display());
+        say!("wrote {}", p.display());
     }
     Ok(())
 }

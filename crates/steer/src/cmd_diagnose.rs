@@ -23,8 +23,8 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Most samples per run and channel in the residual.
-    #[arg(long, default_value_t = 300)]
+    /// Most samples per run and channel in the residual (at least 20).
+    #[arg(long, default_value_t = 300, value_parser = crate::common::parse_max_points)]
     pub max_points: usize,
     /// Orbit-motor model of the search: "mean-value" (6–7× cheaper evaluations, anchored on
     /// the model as given; it can miss effects the chamber dynamics shape, such as stiction)
@@ -116,13 +116,13 @@ pub fn run(args: Args) -> Result<(), String> {
     if !d.named.is_empty() {
         crate::cmd_fit::write_model(&args.model, &d.model, &args.out.join("model.toml"))?;
     }
-    eprintln!(
+    note!(
         "steer: {} (confidence: {})",
         d.statement,
         d.confidence.label()
     );
     for r in &d.reasons {
-        eprintln!("steer:   {r}");
+        note!("steer:   {r}");
     }
     Ok(())
 }

@@ -24,8 +24,9 @@ pub struct Args {
     /// Model file.
     #[arg(long)]
     pub model: PathBuf,
-    /// Effects to switch on and fit (names from the library, docs/effects.md).
-    #[arg(long = "with", num_args = 1..)]
+    /// Effects to switch on and fit (names from the library, docs/effects.md): repeated,
+    /// space- or comma-separated (`--with compliance,spring_asymmetry`).
+    #[arg(long = "with", num_args = 1.., value_delimiter = ',')]
     pub with: Vec<String>,
     /// Output folder.
     #[arg(long)]
@@ -33,8 +34,8 @@ pub struct Args {
     /// Also rewrite the model file in place.
     #[arg(long)]
     pub update_model: bool,
-    /// Most samples per run and channel in the residual.
-    #[arg(long, default_value_t = 300)]
+    /// Most samples per run and channel in the residual (at least 20).
+    #[arg(long, default_value_t = 300, value_parser = crate::common::parse_max_points)]
     pub max_points: usize,
 }
 
@@ -192,7 +193,7 @@ pub fn run(args: Args) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     for p in &f.parameters {
-        eprintln!(
+        note!(
             "steer: {} = {:.5} ± {:.2e} {}{}",
             p.free.key,
             p.value / p.free.factor,
@@ -202,7 +203,7 @@ pub fn run(args: Args) -> Result<(), String> {
         );
     }
     for (b, a) in before.iter().zip(&after).filter(|(b, _)| b.group == "all") {
-        eprintln!(
+        note!(
             "steer: {}: RMS {:.4} → {:.4} {}",
             b.channel,
             b.rms,
@@ -214,7 +215,7 @@ pub fn run(args: Args) -> Result<(), String> {
         );
     }
     for w in &warnings {
-        eprintln!("steer: warning: {w}");
+        note!("steer: warning: {w}");
     }
     Ok(())
 }

@@ -8,25 +8,56 @@ use std::time::Instant;
 use hydrosteer_plot::{Chart, write_panels};
 use hydrosteer_sim::model::NODES;
 use hydrosteer_sim::output::write_text_atomic;
-use hydrosteer_sim::rig::{Rig, RunResult};
+use hydrosteer_sim::rig::{Case, Rig, RunResult};
 use hydrosteer_sim::system::idx;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 const RPM: f64 = 60.0 / std::f64::consts::TAU;
 
-/// File stem of one run.
-pub fn run_name(r: &RunResult) -> String {
+/// File stem of one run, e.g. `relief_50bar_speed_10rpm`, `relief_50p4bar_speed_0p5rpm`.
+pub fn run_name(case: &Case) -> String {
     format!(
-        "relief_{:.0}bar_speed_{}rpm",
-        r.case.relief / 1e5,
-        fmt_num(r.case.speed * RPM)
+        "relief_{}bar_speed_{}rpm",
+        name_num(case.relief / 1e5),
+        name_num(case.speed * RPM)
     )
 }
 
+/// `x` to 3 decimals, trailing zeros dropped (for tables, labels and messages).
 fn fmt_num(x: f64) -> String {
     let s = format!("{x:.3}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// `x` for a file name: to 6 decimals (so conditions a rig file tells apart get files of their
+/// own), trailing zeros dropped, the decimal point written `p` as in the manoeuvre file names
+/// (`50` stays `50`, `50.4` becomes `50p4`).
+fn name_num(x: f64) -> String {
+    let s = format!("{x:.6}");
+    s.trim_end_matches('0')
+        .trim_end_matches('.')
+        .replace('.', "p")
+}
+
+/// Every case gets its own time-series file; conditions closer than the names' 6 decimals
+/// would overwrite each other's.
+fn check_names_distinct(run_file: &Path, cases: &[Case]) -> Result<(), String> {
+    let mut seen = std::collections::BTreeMap::new();
+    for c in cases {
+        if let Some(other) = seen.insert(run_name(c), c) {
+            return Err(format!(
+                "{}: runs at {} bar, {} rpm and {} bar, {} rpm would share the time-series file runs/{}.csv: make the relief_pressures differ by at least 0.000001 bar, or the speeds by 0.000001 rpm",
+                run_file.display(),
+                other.relief / 1e5,
+                other.speed * RPM,
+                c.relief / 1e5,
+                c.speed * RPM,
+                run_name(c)
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Run all cases of `rig` in parallel with a progress bar.
@@ -43,8 +74,8 @@ pub fn run_matrix(rig: &Rig) -> Result<Vec<(RunResult, f64)>, String> {
             let t0 = Instant::now();
             let r = rig.run(case).map_err(|e| {
                 format!(
-                    "run at {:.0} bar, {} rpm: {e}",
-                    case.relief / 1e5,
+                    "run at {} bar, {} rpm: {e}",
+                    fmt_num(case.relief / 1e5),
                     fmt_num(case.speed * RPM)
                 )
             });
@@ -138,7 +169,7 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
             "steering-wheel torque (N·m)",
         );
         for (r, _) in results.iter().filter(|(r, _)| r.case.speed == speed) {
-            let label = format!("{:.0} bar", r.case.relief / 1e5);
+            let label = format!("{} bar", fmt_num(r.case.relief / 1e5));
             let mut pt = Vec::new();
             let mut pa = Vec::new();
             for (t, x) in r.times.iter().zip(&r.states) {
@@ -155,11 +186,14 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
     (by_time, by_angle)
 }
 
-/// `steer rig RUN --out DIR`.
-pub fn run(run_file: &Path, out: &Path) -> Result<(), String> {
+/// `steer rig RUN --out DIR [--jobs N]`.
+pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), String> {
     let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
+    let cases = rig.cases();
+    check_names_distinct(run_file, &cases)?;
+    crate::common::pool(jobs, Some(cases.len()))?;
     for w in &rig.model.warnings {
-        eprintln!("steer: warning: {w}");
+        note!("steer: warning: {w}");
     }
     let t0 = Instant::now();
     let results = run_matrix(&rig)?;
@@ -169,7 +203,10 @@ pub fn run(run_file: &Path, out: &Path) -> Result<(), String> {
         write_text_atomic(&out.join(name), text).map_err(|e| e.to_string())
     };
     for (r, _) in &results {
-        w(&format!("runs/{}.csv", run_name(r)), &time_series_csv(r))?;
+        w(
+            &format!("runs/{}.csv", run_name(&r.case)),
+            &time_series_csv(r),
+        )?;
     }
     let (by_time, by_angle) = torque_charts(&results, &rig.speeds);
     let cols = by_time.len().min(2);
@@ -189,7 +226,7 @@ pub fn run(run_file: &Path, out: &Path) -> Result<(), String> {
         &serde_json::to_string_pretty(&summary).unwrap(),
     )?;
     w("rig.csv", &rig_csv(&results))?;
-    eprintln!(
+    note!(
         "steer: {} runs in {wall:.1} s → {}",
         results.len(),
         out.join("rig.csv").display()

@@ -97,20 +97,14 @@ pub fn run(args: Args) -> Result<(), String> {
     // through the geometry library before the model loads them.
     let fresh = ensure_tables_fresh_report(&model_file).map_err(|e| e.to_string())?;
     for note in &fresh.notes {
-        eprintln!("steer run: {note}");
+        note!("steer run: {note}");
     }
     for file in &fresh.regenerated {
-        eprintln!("steer run: regenerated {}", tidy(file).display());
+        note!("steer run: regenerated {}", tidy(file).display());
     }
     let mut model = Model::load(&model_file).map_err(|e| e.to_string())?;
     if let Some(kind) = orbit_model {
         model.set_orbit_model(kind);
-    }
-    if args.out.is_file() {
-        return Err(format!(
-            "{}: --out must be a folder, and this is a file",
-            args.out.display()
-        ));
     }
     let result = run_manoeuvre(&model, &tractor, &manoeuvre).map_err(|e| {
         format!(
@@ -122,7 +116,7 @@ pub fn run(args: Args) -> Result<(), String> {
     })?;
     write_outputs(&result, &args.out, baseline).map_err(|e| e.to_string())?;
     let s = &result.summary;
-    println!(
+    say!(
         "{}: {:.1} s simulated in {:.3} s ({:.0}× real time), {} steps",
         args.input.display(),
         s.duration_s,
@@ -130,7 +124,7 @@ pub fn run(args: Args) -> Result<(), String> {
         s.real_time_factor,
         s.solver.steps
     );
-    println!(
+    say!(
         "  peak torque {:+.3} / {:+.3} N·m, loop area {:.3} J per cycle, wheels up to {:.2}° / {:.2}°",
         s.peak_torque_positive_Nm,
         s.peak_torque_negative_Nm,
@@ -139,7 +133,7 @@ pub fn run(args: Args) -> Result<(), String> {
         s.max_wheel_angle_deg[1]
     );
     for r in &s.reversals {
-        println!(
+        say!(
             "  reversal at {:.2} s, {:+.1}°: step {:+.3} N·m, sign change {}",
             r.time_s,
             r.angle_deg,
@@ -151,7 +145,7 @@ pub fn run(args: Args) -> Result<(), String> {
         );
     }
     if let Some(e) = &s.emergency {
-        println!(
+        say!(
             "  emergency: {:.1} N·m at {:.1} bar across the cylinders ({:.1} bar across the {:.1} cm³/rev set); Δp·V/(2π) = {:.1} N·m (cylinders), {:.1} N·m (orbit)",
             e.torque_Nm,
             e.cylinder_dp_bar,
@@ -161,7 +155,7 @@ pub fn run(args: Args) -> Result<(), String> {
             e.ideal_torque_orbit_Nm
         );
     }
-    println!(
+    say!(
         "  balances: volume {:.1e}, energy {:.1e}; written to {}",
         s.volume_balance.relative_error,
         s.energy_balance.relative_error,

@@ -32,8 +32,8 @@ pub struct Args {
     /// Do not run: merge the output folders of the shards into OUT.
     #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with = "shard")]
     pub merge: Vec<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 256 (default: all cores).
+    #[arg(long, value_parser = crate::common::parse_jobs)]
     pub jobs: Option<usize>,
 }
 
@@ -52,12 +52,7 @@ fn title(sweep: &SweepFile) -> String {
 
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
-    if let Some(j) = args.jobs {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build_global()
-            .map_err(|e| e.to_string())?;
-    }
+    crate::common::pool(args.jobs, None)?;
     let sweep = SweepFile::load(&args.input).map_err(|e| e.to_string())?;
     if !args.merge.is_empty() {
         let (records, failures) = merge(&sweep, &args.merge).map_err(|e| e.to_string())?;
@@ -72,14 +67,14 @@ pub fn run(args: Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
         let written = write_report(&args.out, &title(&sweep), &records, &failures)
             .map_err(|e| e.to_string())?;
-        println!(
+        say!(
             "merged {} shard folders: {} variants, {} failed",
             args.merge.len(),
             records.len(),
             failures.len()
         );
         for p in written {
-            println!("wrote {}", p.display());
+            say!("wrote {}", p.display());
         }
         return if failures.is_empty() {
             Ok(())
@@ -97,10 +92,10 @@ pub fn run(args: Args) -> Result<(), String> {
     };
     let fresh = ensure_tables_fresh_report(&sweep.tractor).map_err(|e| e.to_string())?;
     for p in &fresh.regenerated {
-        println!("regenerated {}", p.display());
+        say!("regenerated {}", p.display());
     }
     for n in &fresh.notes {
-        eprintln!("steer: note: {n}");
+        note!("steer: note: {n}");
     }
     let base = Base::load(&sweep.tractor, &sweep.manoeuvre, sweep.geometry.as_deref())
         .map_err(|e| e.to_string())?;
@@ -135,7 +130,7 @@ pub fn run(args: Args) -> Result<(), String> {
     }
     write_shard(&args.out, &sweep, shard, &owned, &records, &failures)
         .map_err(|e| e.to_string())?;
-    println!(
+    say!(
         "{} variants ({} from the cache, {} failed) in {:.2} s",
         owned.len(),
         cached,
@@ -146,10 +141,10 @@ pub fn run(args: Args) -> Result<(), String> {
         let written = write_report(&args.out, &title(&sweep), &records, &failures)
             .map_err(|e| e.to_string())?;
         for p in written {
-            println!("wrote {}", p.display());
+            say!("wrote {}", p.display());
         }
     } else {
-        println!(
+        say!(
             "shard {}/{} written to {}; when all are done: steer sweep {} --merge DIR1 DIR2 ... --out DIR",
             shard.index,
             shard.count,
@@ -158,7 +153,7 @@ pub fn run(args: Args) -> Result<(), String> {
         );
     }
     for (id, name, e) in &failures {
-        eprintln!("steer: {id} ({name}) failed: {e}");
+        note!("steer: {id} ({name}) failed: {e}");
     }
     if failures.is_empty() {
         Ok(())

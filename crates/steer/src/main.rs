@@ -6,6 +6,8 @@
 //! steer synth-tables --out DIR                   analytic stand-in tables (development)
 //! ```
 
+#[macro_use]
+mod common;
 mod cmd_calibrate;
 mod cmd_compare;
 mod cmd_compare_designs;
@@ -15,7 +17,7 @@ mod cmd_rig;
 mod cmd_run;
 mod cmd_sweep;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -40,8 +42,8 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 256 (default: all cores); never more than there are runs.
+        #[arg(long, value_parser = common::parse_jobs)]
         jobs: Option<usize>,
     },
     /// Fit the column friction so the mean CW/CCW torque matches paper Table 2.
@@ -51,11 +53,11 @@ enum Command {
         /// Output folder (calibrated model, report).
         #[arg(long)]
         out: PathBuf,
-        /// Relief pressure assumed for Table 2.
+        /// Relief pressure assumed for Table 2, 1 to 400 bar like a rig file's.
         #[arg(long, default_value = "100 bar")]
         relief: String,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 256 (default: all cores); never more than there are runs.
+        #[arg(long, value_parser = common::parse_jobs)]
         jobs: Option<usize>,
         /// Rewrite the model file's [column.friction] with the fitted values.
         #[arg(long)]
@@ -81,27 +83,45 @@ enum Command {
     },
 }
 
-fn pool(jobs: Option<usize>) -> Result<(), String> {
-    if let Some(j) = jobs {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build_global()
-            .map_err(|e| e.to_string())?;
-    }
-    Ok(())
+/// The folder flags of a command (`--out`, `--cache`), checked before any work.
+fn folders(command: &Command) -> Vec<(&'static str, &Path)> {
+    let mut v = vec![(
+        "--out",
+        match command {
+            Command::Rig { out, .. }
+            | Command::Calibrate { out, .. }
+            | Command::SynthTables { out } => out.as_path(),
+            Command::Run(a) => a.out.as_path(),
+            Command::Sweep(a) => a.out.as_path(),
+            Command::CompareDesigns(a) => a.out.as_path(),
+            Command::Compare(a) => a.out.as_path(),
+            Command::Diagnose(a) => a.out.as_path(),
+            Command::Fit(a) => a.out.as_path(),
+        },
+    )];
+    let cache = match command {
+        Command::Sweep(a) => a.cache.as_deref(),
+        Command::CompareDesigns(a) => a.cache.as_deref(),
+        _ => None,
+    };
+    v.extend(cache.map(|c| ("--cache", c)));
+    v
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Rig { run, out, jobs } => pool(jobs).and_then(|_| cmd_rig::run(&run, &out)),
+    let checked = folders(&cli.command)
+        .into_iter()
+        .try_for_each(|(flag, path)| common::check_folder(flag, path));
+    let result = checked.and_then(|_| match cli.command {
+        Command::Rig { run, out, jobs } => cmd_rig::run(&run, &out, jobs),
         Command::Calibrate {
             run,
             out,
             relief,
             jobs,
             update_model,
-        } => pool(jobs).and_then(|_| cmd_calibrate::run(&run, &out, &relief, update_model)),
+        } => cmd_calibrate::run(&run, &out, &relief, jobs, update_model),
         Command::Run(args) => cmd_run::run(args),
         Command::Sweep(args) => cmd_sweep::run(args),
         Command::CompareDesigns(args) => cmd_compare_designs::run(args),
@@ -111,11 +131,11 @@ fn main() -> ExitCode {
         Command::SynthTables { out } => {
             hydrosteer_sim::synthetic::write_all(&out).map_err(|e| e.to_string())
         }
-    };
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("steer: {message}");
+            note!("steer: {message}");
             ExitCode::FAILURE
         }
     }

@@ -187,3 +187,223 @@ fn solver_that_cannot_proceed_reports_time_and_state() {
         ],
     );
 }
+
+/// Run `steer` with stdout and stderr piped to readers that are gone before it writes (as in
+/// `steer … 2>&1 | true`); the exit code.
+fn steer_closed_pipes(args: &[&str], cwd: &Path) -> Option<i32> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_steer"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().unwrap().code()
+}
+
+#[test]
+fn closed_stderr_neither_panics_nor_loses_outputs() {
+    let dir = tree();
+    // a warning, the progress bar and the closing line all go to the closed pipe
+    let code = steer_closed_pipes(&["rig", "sim/rig/small.toml", "--out", "out"], dir.path());
+    assert_eq!(
+        code,
+        Some(0),
+        "a failed message write must not fail the run"
+    );
+    for f in [
+        "rig.csv",
+        "summary.json",
+        "runs/relief_50bar_speed_50rpm.csv",
+    ] {
+        assert!(dir.path().join("out").join(f).is_file(), "{f}");
+    }
+    // the error message of a failing command: its normal exit code, not a panic's 101
+    let code = steer_closed_pipes(&["rig", "sim/rig/none.toml", "--out", "o2"], dir.path());
+    assert_eq!(code, Some(1));
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_are_readable_like_any_file_the_user_creates() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tree();
+    let (ok, err) = steer(&["rig", "sim/rig/small.toml", "--out", "out"], dir.path());
+    assert!(ok, "{err}");
+    // the plots are written directly, the tables through a temporary file: the same mode
+    let mode = |f: &str| {
+        std::fs::metadata(dir.path().join("out").join(f))
+            .unwrap()
+            .permissions()
+            .mode()
+            & 0o777
+    };
+    let plot = mode("torque_vs_time.svg");
+    for f in [
+        "rig.csv",
+        "summary.json",
+        "runs/relief_50bar_speed_50rpm.csv",
+    ] {
+        assert_eq!(mode(f), plot, "{f}: {:o}, the plots {plot:o}", mode(f));
+    }
+}
+
+#[test]
+fn out_that_is_a_file_is_rejected_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("afile"), "x").unwrap();
+    // the inputs do not exist: the message must be about --out, found first
+    let commands: [&[&str]; 9] = [
+        &["rig", "r.toml"],
+        &["calibrate", "r.toml"],
+        &["run", "m.toml"],
+        &["sweep", "s.toml"],
+        &[
+            "compare-designs",
+            "a.toml",
+            "b.toml",
+            "--manoeuvre",
+            "m.toml",
+        ],
+        &["compare", "c.toml", "--model", "m.toml"],
+        &["diagnose", "c.toml", "--model", "m.toml"],
+        &["fit", "c.toml", "--model", "m.toml", "--with", "leakage"],
+        &["synth-tables"],
+    ];
+    for cmd in commands {
+        let args: Vec<&str> = cmd.iter().copied().chain(["--out", "afile"]).collect();
+        let (ok, err) = steer(&args, dir.path());
+        assert!(!ok, "{cmd:?} should fail");
+        assert!(
+            err.contains("--out afile is a file, not a folder"),
+            "{cmd:?}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{cmd:?}: {err}");
+    }
+    let (ok, err) = steer(&["rig", "r.toml", "--out", "afile/sub"], dir.path());
+    assert!(!ok);
+    assert!(err.contains("afile is a file, not a folder"), "{err}");
+    let (ok, err) = steer(
+        &["sweep", "s.toml", "--out", "o", "--cache", "afile"],
+        dir.path(),
+    );
+    assert!(!ok);
+    assert!(err.contains("--cache afile is a file"), "{err}");
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn absurd_worker_counts_are_rejected() {
+    let dir = tree();
+    for jobs in ["0", "100000"] {
+        let t0 = std::time::Instant::now();
+        let (ok, err) = steer(
+            &["rig", "sim/rig/small.toml", "--out", "out", "--jobs", jobs],
+            dir.path(),
+        );
+        assert!(!ok, "--jobs {jobs} should fail");
+        assert!(err.contains("give 1 to 256"), "{err}");
+        assert!(t0.elapsed().as_secs_f64() < 10.0, "--jobs {jobs} took long");
+        assert!(!dir.path().join("out").exists());
+    }
+    // more threads than runs: clamped to the one run, and it finishes
+    let (ok, err) = steer(
+        &["rig", "sim/rig/small.toml", "--out", "out", "--jobs", "256"],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn close_conditions_get_time_series_files_of_their_own() {
+    let dir = tree();
+    edit(
+        &dir.path().join("sim/rig/small.toml"),
+        "relief_pressures = [\"50 bar\"]",
+        "relief_pressures = [\"50 bar\", \"50.4 bar\"]",
+    );
+    let (ok, err) = steer(&["rig", "sim/rig/small.toml", "--out", "out"], dir.path());
+    assert!(ok, "{err}");
+    let mut files: Vec<String> = std::fs::read_dir(dir.path().join("out/runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        [
+            "relief_50bar_speed_50rpm.csv",
+            "relief_50p4bar_speed_50rpm.csv"
+        ]
+    );
+}
+
+#[test]
+fn repeated_condition_is_rejected_with_its_key() {
+    let dir = tree();
+    // the same pressure in two units
+    edit(
+        &dir.path().join("sim/rig/small.toml"),
+        "relief_pressures = [\"50 bar\"]",
+        "relief_pressures = [\"50 bar\", \"5 MPa\"]",
+    );
+    expect_failure(
+        dir.path(),
+        &[
+            "small.toml",
+            "relief_pressures[1]",
+            "repeats relief_pressures[0]",
+        ],
+    );
+}
+
+#[test]
+fn empty_speeds_blame_speeds() {
+    let dir = tree();
+    edit(
+        &dir.path().join("sim/rig/small.toml"),
+        "speeds = [\"50 rpm\"]",
+        "speeds = []",
+    );
+    expect_failure(dir.path(), &["small.toml", "key `speeds`", "at least one"]);
+}
+
+#[test]
+fn calibrate_relief_out_of_bounds_is_rejected_before_running() {
+    let dir = tree();
+    for relief in ["0 bar", "-100 bar", "401 bar"] {
+        let arg = format!("--relief={relief}");
+        let (ok, err) = steer(
+            &["calibrate", "sim/rig/table1.toml", &arg, "--out", "out"],
+            dir.path(),
+        );
+        assert!(!ok, "{relief} should fail");
+        assert!(
+            err.contains(&format!("--relief \"{relief}\" is out of bounds"))
+                && err.contains("1 to 400 bar"),
+            "{err}"
+        );
+        assert!(!dir.path().join("out").exists());
+    }
+}
+
+#[test]
+fn conditions_too_close_for_distinct_file_names_are_rejected() {
+    let dir = tree();
+    // different values (not a repeat), but equal to the names' 6 decimals
+    edit(
+        &dir.path().join("sim/rig/small.toml"),
+        "relief_pressures = [\"50 bar\"]",
+        "relief_pressures = [\"50 bar\", \"50.0000001 bar\"]",
+    );
+    expect_failure(
+        dir.path(),
+        &[
+            "small.toml",
+            "runs/relief_50bar_speed_50rpm.csv",
+            "0.000001 bar",
+        ],
+    );
+}

@@ -179,3 +179,54 @@ fn diagnose_on_table2_names_spring_asymmetry_and_writes_its_outputs() {
     let before = json["chi2_per_n"]["after_baseline_fit"].as_f64().unwrap();
     assert!(after < 0.5 * before, "χ²/n {before} → {after}");
 }
+
+#[test]
+fn with_takes_a_comma_separated_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("out");
+    // the second name is wrong: the error names it alone, so the list was split
+    let o = steer(&[
+        "fit",
+        c.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--with",
+        "spring_asymmetry,no_such_effect",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("unknown effect `no_such_effect`"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn too_few_max_points_are_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("out");
+    for (cmd, extra) in [("diagnose", None), ("fit", Some("leakage"))] {
+        for n in ["0", "19"] {
+            let mut args = vec![
+                cmd,
+                c.to_str().unwrap(),
+                "--model",
+                "m.toml",
+                "--max-points",
+                n,
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            if let Some(e) = extra {
+                args.extend(["--with", e]);
+            }
+            let o = steer(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success(), "{cmd} --max-points {n}");
+            assert!(err.contains("give at least 20"), "{err}");
+            assert!(!out.exists());
+        }
+    }
+}

@@ -72,6 +72,30 @@ fn sweep_cache_shards_and_merge() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // stdout and stderr closed before it prints (`steer sweep … 2>&1 | true`): the report is
+    // still written, after the first message (from the cache, so quick)
+    let quiet = tmp.path().join("quiet");
+    let cache = out.join("cache");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_steer"))
+        .args([
+            "sweep",
+            s,
+            "--out",
+            quiet.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+        ])
+        .current_dir(repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    assert_eq!(child.wait().unwrap().code(), Some(0));
+    for f in ["metrics.csv", "summary.txt", "shard.json"] {
+        assert!(quiet.join(f).is_file(), "{f}");
+    }
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4);
     assert!(csv.lines().next().unwrap().contains("peak_torque_Nm"));
