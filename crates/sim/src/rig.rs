@@ -20,6 +20,10 @@ use crate::units::{Kind, Quantity, si_in};
 pub const RELIEF_MIN_PA: f64 = 1e5;
 /// Highest relief cracking pressure of a rig run (Pa).
 pub const RELIEF_MAX_PA: f64 = 400e5;
+/// Slowest wheel speed of a rig run (rad/s, 0.0095 rpm).
+pub const SPEED_MIN: f64 = 1e-3;
+/// Fastest wheel speed of a rig run (rad/s, 477 rpm).
+pub const SPEED_MAX: f64 = 50.0;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -157,8 +161,8 @@ impl Rig {
                     Kind::AngularSpeed,
                     f,
                     &format!("speeds[{k}]"),
-                    1e-3,
-                    50.0,
+                    SPEED_MIN,
+                    SPEED_MAX,
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;

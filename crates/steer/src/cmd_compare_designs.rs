@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use hydrosteer_sim::study::compare::{
-    metric_deltas, overlay_chart, table_diff, write_deltas, write_table_diff,
+    manoeuvre_names, metric_deltas, overlay_chart, table_diff, write_deltas, write_table_diff,
 };
 use hydrosteer_sim::study::freshness::ensure_tables_fresh_report;
 use hydrosteer_sim::study::materialise::{Base, valve_table_of_run};
@@ -82,6 +82,9 @@ fn stem(p: &Path) -> String {
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
     crate::common::pool(args.jobs, None)?;
+    // one name per manoeuvre, checked before any run: two files of one name would share
+    // A/<name>/, B/<name>/ and loops_<name>.svg
+    let names = manoeuvre_names(&args.out, &args.manoeuvre).map_err(|e| e.to_string())?;
     let designs = [
         design(&args.a, &args.tractor)?,
         design(&args.b, &args.tractor)?,
@@ -127,14 +130,13 @@ pub fn run(args: Args) -> Result<(), String> {
     let n = args.manoeuvre.len();
     let mut deltas = Vec::new();
     let mut written = Vec::new();
-    for (i, m) in args.manoeuvre.iter().enumerate() {
+    for (i, s) in names.iter().enumerate() {
         let (a, b) = (&outcomes[i], &outcomes[n + i]);
-        let s = stem(m);
         a.record
-            .write(&args.out.join("A").join(&s))
-            .and_then(|_| b.record.write(&args.out.join("B").join(&s)))
+            .write(&args.out.join("A").join(s))
+            .and_then(|_| b.record.write(&args.out.join("B").join(s)))
             .map_err(|e| e.to_string())?;
-        deltas.extend(metric_deltas(&s, &a.record, &b.record));
+        deltas.extend(metric_deltas(s, &a.record, &b.record));
         let chart = overlay_chart(
             &format!("{s}: A = {}, B = {}", args.a.display(), args.b.display()),
             &a.record,

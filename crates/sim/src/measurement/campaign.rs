@@ -242,9 +242,9 @@ fn check_file_name(name: &str) -> Result<(), String> {
 }
 
 /// Relief pressures a rig accepts (Pa), as `relief_pressures` in a rig file.
-const RELIEF_RANGE: (f64, f64) = (1e5, 400e5);
+const RELIEF_RANGE: (f64, f64) = (crate::rig::RELIEF_MIN_PA, crate::rig::RELIEF_MAX_PA);
 /// Wheel speeds a rig accepts (rad/s), as `speeds` in a rig file.
-const SPEED_RANGE: (f64, f64) = (1e-3, 50.0);
+const SPEED_RANGE: (f64, f64) = (crate::rig::SPEED_MIN, crate::rig::SPEED_MAX);
 
 impl Campaign {
     /// Load a campaign and every file it names.
@@ -335,7 +335,14 @@ impl Campaign {
             runs.push(Run {
                 name: r.name.clone(),
                 data: time_series::read(&dir.join(&r.csv), missing)?,
-                relief: si_in(relief, Kind::Pressure, f, &key("relief"), 1e5, 400e5)?,
+                relief: si_in(
+                    relief,
+                    Kind::Pressure,
+                    f,
+                    &key("relief"),
+                    RELIEF_RANGE.0,
+                    RELIEF_RANGE.1,
+                )?,
                 supply_flow: flow(&r.supply_flow, key("supply_flow"))?,
                 oil_temperature: r
                     .oil_temperature

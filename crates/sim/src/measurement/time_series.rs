@@ -281,7 +281,7 @@ fn angle_slot(cols: &[(usize, Channel)]) -> usize {
 }
 
 /// Fastest wheel speed a rig turns (rad/s), as the bound on `speeds` in a rig file.
-const MAX_SPEED: f64 = 50.0;
+const MAX_SPEED: f64 = crate::rig::SPEED_MAX;
 /// Window over which the angle's speed is measured (s): long enough that the encoder's noise
 /// (0.001° over 2 ms is 0.5 °/s) is nothing against [`MAX_SPEED`].
 const SPEED_WINDOW: f64 = 0.005;
