@@ -494,3 +494,73 @@ fn a_rotor_with_a_spline_bore_gives_the_same_table() {
     );
     assert_eq!(s0.displacement_cm3_per_rev, s1.displacement_cm3_per_rev);
 }
+
+/// Each mesh flipped inside out on its own: either a clear error naming the file and the
+/// fix, or (where winding decides nothing: slices filled by the even-odd rule) the same table
+/// to the byte.
+#[test]
+fn an_inside_out_mesh_is_named_or_changes_nothing() {
+    let c = Case::new();
+    let good = run(
+        &c.p("_rotor.stl"),
+        &c.p("_stator.stl"),
+        &c.p(".manifest.toml"),
+        2.0,
+        &c.out(),
+        None,
+        "test",
+    )
+    .unwrap();
+    let expected = std::fs::read_to_string(&good.csv).unwrap();
+    for part in [
+        "rotor",
+        "stator",
+        "openings",
+        "commutator_in",
+        "commutator_out",
+    ] {
+        let flipped = c.dir.path().join(format!("flipped_{part}"));
+        std::fs::create_dir_all(&flipped).unwrap();
+        for entry in std::fs::read_dir(c.dir.path()).unwrap().flatten() {
+            let p = entry.path();
+            let name = p.file_name().unwrap().to_str().unwrap().to_string();
+            if name == format!("gerotor_orbit_60_{part}.stl") {
+                let mut m = read_mesh(&p).unwrap();
+                for t in &mut m.triangles {
+                    t.swap(1, 2);
+                }
+                write_stl(&flipped.join(&name), &m).unwrap();
+            } else if p.is_file() {
+                std::fs::copy(&p, flipped.join(&name)).unwrap();
+            }
+        }
+        let out = c.dir.path().join(format!("areas_{part}"));
+        let r = run(
+            &flipped.join("gerotor_orbit_60_rotor.stl"),
+            &flipped.join("gerotor_orbit_60_stator.stl"),
+            &flipped.join("gerotor_orbit_60.manifest.toml"),
+            2.0,
+            &out,
+            None,
+            "test",
+        );
+        match part {
+            // the outlines' winding tells the gear body from its cavity
+            "rotor" | "stator" => {
+                let e = r.unwrap_err().to_string();
+                assert!(
+                    e.contains(&format!("gerotor_orbit_60_{part}.stl"))
+                        && e.contains("clockwise")
+                        && e.contains("flip the normals"),
+                    "{e}"
+                );
+                assert!(!out.exists(), "{part}: output written");
+            }
+            _ => assert_eq!(
+                std::fs::read_to_string(r.unwrap().csv).unwrap(),
+                expected,
+                "{part}"
+            ),
+        }
+    }
+}

@@ -215,6 +215,22 @@ impl GerotorSection {
         // The stator: the outline that contains the rotor axis with positive area is its outside;
         // the cavity is the hole (clockwise loop) around the stator axis.
         // Other holes (bolt holes) are part of the housing's solid, not of the cavity.
+        // Inside out (winding reversed), the outer outline turns clockwise and the cavity
+        // anticlockwise, and the cavity would be taken for the outside: the largest loop around
+        // the axis must be anticlockwise.
+        let largest_around_axis = stator_loops
+            .iter()
+            .filter(|l| winding_contains(l, [0.0, 0.0]))
+            .map(|l| signed_area(l))
+            .max_by(|a, b| a.abs().total_cmp(&b.abs()));
+        if largest_around_axis.is_some_and(|a| a < 0.0) {
+            return Err(invalid(
+                stator_path,
+                "the stator's outer outline is clockwise: its triangles face inwards; flip the \
+                 normals"
+                    .into(),
+            ));
+        }
         let mut outside = None;
         let mut cavity = None;
         let mut stator_holes = 0.0;
