@@ -16,13 +16,19 @@ pub struct SynthArgs {
     /// parameter file's [resolution] chord_error), e.g. "0.001 mm".
     #[arg(long)]
     pub chord_error: Option<String>,
-    /// Refine until each part has at least this many triangles (benchmark meshes).
+    /// Refine until each part has at least this many triangles (benchmark meshes), 1 to
+    /// 10 000 000.
     #[arg(long)]
     pub min_triangles: Option<usize>,
     /// Write binary STL only, no OBJ.
     #[arg(long)]
     pub no_obj: bool,
 }
+
+/// Largest `--min-triangles`: a part of 10 million triangles is 0.5 GB as binary STL (more as
+/// OBJ, and again in memory); beyond that a typo (an extra zero) would fill the memory or the
+/// disk before saying anything.
+const MAX_MIN_TRIANGLES: usize = 10_000_000;
 
 /// Run `flowareas synth`.
 pub fn run(a: &SynthArgs) -> Result<(), String> {
@@ -33,6 +39,14 @@ pub fn run(a: &SynthArgs) -> Result<(), String> {
         .unwrap_or(false);
     if is_gerotor {
         return crate::cmd_gerotor::synth(&a.params, &a.out);
+    }
+    if let Some(n) = a.min_triangles
+        && !(1..=MAX_MIN_TRIANGLES).contains(&n)
+    {
+        return Err(format!(
+            "--min-triangles {n}: outside 1 to {MAX_MIN_TRIANGLES} triangles per part (the \
+             benchmark's largest pair is 1000000)"
+        ));
     }
     let params = ValveParams::parse(&a.params, &text).map_err(|e| e.to_string())?;
     let chord_error = match &a.chord_error {

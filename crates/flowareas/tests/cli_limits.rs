@@ -192,3 +192,27 @@ fn plot_checks_the_table_first_and_creates_nothing_on_failure() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("good.svg").exists() && out.join("good.png").exists());
 }
+
+#[test]
+fn a_triangle_target_out_of_range_is_refused_before_any_mesh_is_built() {
+    let dir = tempfile::tempdir().unwrap();
+    let params = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes/reference_valve.toml");
+    let out = dir.path().join("meshes");
+    for (n, needle) in [
+        ("0", "--min-triangles 0"),
+        ("10000001", "--min-triangles 10000001"),
+    ] {
+        let started = std::time::Instant::now();
+        let o = flowareas(&[
+            "synth",
+            s(&params),
+            "--no-obj",
+            "--min-triangles",
+            n,
+            "--out",
+            s(&out),
+        ]);
+        assert!(started.elapsed().as_secs_f64() < 10.0);
+        assert_fails(&o, &[needle, "1 to 10000000 triangles per part"], &out);
+    }
+}
