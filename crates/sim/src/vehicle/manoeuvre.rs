@@ -280,6 +280,27 @@ impl Manoeuvre {
                 WheelCommand::Hermite(csv_knots(&p)?)
             }
         };
+        if let WheelCommand::Sine {
+            amplitude, offset, ..
+        } = &wheel
+        {
+            let (amplitude, offset) = (*amplitude, *offset);
+            // each is within ten turns; together they must be too, like every other command
+            if offset.abs() + amplitude > MAX_WHEEL_ANGLE {
+                return Err(SimError::value(
+                    f,
+                    "wheel.offset",
+                    format!(
+                        "offset {:.1}° plus amplitude {:.1}° reaches {:.1}°, beyond the ±{:.0}° \
+                         (ten turns) a manoeuvre may command; lower one of them",
+                        offset.to_degrees(),
+                        amplitude.to_degrees(),
+                        offset.abs().to_degrees() + amplitude.to_degrees(),
+                        MAX_WHEEL_ANGLE.to_degrees()
+                    ),
+                ));
+            }
+        }
         Ok(Manoeuvre {
             path: path.to_path_buf(),
             description: raw.description.unwrap_or_default(),
@@ -731,6 +752,10 @@ steps = [{ at = "1 s", to = "60 deg", rise = "0.2 s" }]
             (
                 "speed = \"30 km/h\"\nduration = \"1 s\"\n[wheel]\ntype = \"sine\"\namplitude = \"1 deg\"\nfrequency = \"1 Hz\"\nfrequncy = 2\n",
                 "unknown field",
+            ),
+            (
+                "speed = \"30 km/h\"\nduration = \"1 s\"\n[wheel]\ntype = \"sine\"\namplitude = \"2000 deg\"\noffset = \"-2000 deg\"\nfrequency = \"1 Hz\"\n",
+                "wheel.offset",
             ),
             (
                 "speed = \"30 km/h\"\nduration = \"1 s\"\n[wheel]\ntype = \"spiral\"\n",
