@@ -30,14 +30,17 @@ fn fmt_num(x: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-/// `x` for a file name: to 6 decimals (so conditions a rig file tells apart get files of their
-/// own), trailing zeros dropped, the decimal point written `p` as in the manoeuvre file names
-/// (`50` stays `50`, `50.4` becomes `50p4`).
-fn name_num(x: f64) -> String {
+/// `x` to 6 decimals, trailing zeros dropped: a condition in rig.csv, so that conditions a rig
+/// file tells apart (as its time-series names do) are told apart there too.
+fn condition_num(x: f64) -> String {
     let s = format!("{x:.6}");
-    s.trim_end_matches('0')
-        .trim_end_matches('.')
-        .replace('.', "p")
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// `x` for a file name: [`condition_num`] with the decimal point written `p` as in the
+/// manoeuvre file names (`50` stays `50`, `50.4` becomes `50p4`).
+fn name_num(x: f64) -> String {
+    condition_num(x).replace('.', "p")
 }
 
 /// Every case gets its own time-series file; conditions closer than the names' 6 decimals
@@ -134,9 +137,9 @@ pub fn rig_csv(results: &[(RunResult, f64)]) -> String {
     for (r, wall) in results {
         writeln!(
             s,
-            "{:.3},{},{:.5},{:.5},{:.5},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3e},{},{},{},{:.3}",
-            r.case.relief / 1e5,
-            fmt_num(r.case.speed * RPM),
+            "{},{},{:.5},{:.5},{:.5},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3e},{},{},{},{:.3}",
+            condition_num(r.case.relief / 1e5),
+            condition_num(r.case.speed * RPM),
             r.torque_cw,
             r.torque_ccw,
             0.5 * (r.torque_cw + r.torque_ccw),
@@ -232,4 +235,20 @@ pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), Strin
         out.join("rig.csv").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conditions_keep_the_digits_that_tell_them_apart() {
+        // 50 and 50.0004 bar are two runs with two time-series files; rig.csv once wrote
+        // both as 50.000
+        assert_eq!(condition_num(50.0), "50");
+        assert_eq!(condition_num(50.0004), "50.0004");
+        assert_eq!(condition_num(0.5), "0.5");
+        assert_eq!(name_num(50.0004), "50p0004");
+        assert_eq!(name_num(125.0), "125");
+    }
 }
