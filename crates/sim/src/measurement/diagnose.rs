@@ -327,6 +327,20 @@ fn anchored<'a>(
     Ok((chi2(&r_given), ev, r_given))
 }
 
+/// Candidate `c` switched on at its refitted values, judged on the model as given: that
+/// model, and [`anchored`]'s χ²/n, re-anchored evaluator and residual there.
+fn refitted_as_given<'a>(
+    evaluator: &Evaluator<'a>,
+    fitted: &Model,
+    c: &Candidate,
+    given: &Model,
+) -> Result<(Model, f64, Evaluator<'a>, Vec<f64>), SimError> {
+    let m = refitted(fitted, c)?;
+    let r_search = residual_of(evaluator, c, &m)?;
+    let (chi2_given, ev, r) = anchored(evaluator, &m, given, r_search)?;
+    Ok((m, chi2_given, ev, r))
+}
+
 /// The residual of candidate `c` at its values (`m`): its refit's, or one evaluation if it
 /// was not refitted.
 fn residual_of(evaluator: &Evaluator, c: &Candidate, m: &Model) -> Result<Vec<f64>, SimError> {
@@ -663,9 +677,8 @@ pub fn diagnose(
             && delta_bic < -10.0
             && !same_orbits(&search_model, model)
         {
-            let best_model = refitted(&fitted_model, &best)?;
-            let r_best = residual_of(&evaluator, &best, &best_model)?;
-            let (chi2_g, ev_g, r_g) = anchored(&evaluator, &best_model, model, r_best)?;
+            let (best_model, chi2_g, ev_g, r_g) =
+                refitted_as_given(&evaluator, &fitted_model, &best, model)?;
             let k = base_params.len() + best.parameters.len();
             let bic_g = Criteria::of(&r_g, k).bic - crit_b.bic;
             let e_g = above_noise(1.0 - chi2_g / chi2_baseline, chi2_baseline * n as f64, n);
@@ -702,12 +715,7 @@ pub fn diagnose(
             let chi2_1_search = chi2_1;
             let (best_model, mut chi2_1, mut evaluator2, mut r_best) = match as_given {
                 Some(g) => g,
-                None => {
-                    let best_model = refitted(&fitted_model, &best)?;
-                    let r_best = residual_of(&evaluator, &best, &best_model)?;
-                    let (c, ev, r) = anchored(&evaluator, &best_model, model, r_best)?;
-                    (best_model, c, ev, r)
-                }
+                None => refitted_as_given(&evaluator, &fitted_model, &best, model)?,
             };
             if chi2_1 != chi2_1_search {
                 reasons.push(format!(
