@@ -193,14 +193,18 @@ pub fn run(args: Args) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     for p in &f.parameters {
-        note!(
-            "steer: {} = {:.5} ± {:.2e} {}{}",
-            p.free.key,
-            p.value / p.free.factor,
-            p.sigma / p.free.factor,
-            p.free.unit,
-            if p.at_bound { " (on a bound)" } else { "" }
-        );
+        let value = p.value / p.free.factor;
+        // NaN σ: on a bound (the curvature there says nothing of the spread) or a singular J
+        let spread = if p.at_bound {
+            " (on a bound: no uncertainty)".to_string()
+        } else if p.sigma.is_finite() {
+            format!(" ± {:.2e} {}", p.sigma / p.free.factor, p.free.unit)
+        } else {
+            " (uncertainty not determined: the data do not separate this parameter from the \
+             others)"
+                .to_string()
+        };
+        note!("steer: {} = {value:.5} {}{spread}", p.free.key, p.free.unit);
     }
     for (b, a) in before.iter().zip(&after).filter(|(b, _)| b.group == "all") {
         note!(

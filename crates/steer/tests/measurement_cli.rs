@@ -64,6 +64,13 @@ fn compare_and_fit_on_table2_write_their_outputs() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    // every fitted parameter is reported with its uncertainty or why it has none, never NaN
+    let reported: Vec<&str> = err.lines().filter(|l| l.contains(" = ")).collect();
+    assert!(!reported.is_empty(), "{err}");
+    for l in reported {
+        assert!(!l.contains("NaN"), "{l}");
+        assert!(l.contains(" ± ") || l.contains("uncertainty"), "{l}");
+    }
     // the written model loads (the command reads it back) and has the effect
     let text = std::fs::read_to_string(out.join("model.toml")).unwrap();
     assert!(text.contains("[effects.spring_asymmetry]"), "{text}");
