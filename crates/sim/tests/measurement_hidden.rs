@@ -299,6 +299,23 @@ fn model_against_its_own_data_has_nothing_to_explain() {
     assert!(d.chi2_initial < 1.5, "χ²/n {:.3}", d.chi2_initial);
     assert_eq!(d.confidence, Confidence::None);
     assert!(d.named.is_empty());
+    // nothing to explain, but every candidate is still probed for what these runs could show
+    println!("separability: {:?}", d.separability);
+    assert_eq!(
+        d.separability.len(),
+        hydrosteer_sim::effects::Effects::available().len()
+    );
+    // a spring asymmetry's direction-dependent step is nothing the column friction makes
+    let spring = &d
+        .separability
+        .iter()
+        .find(|(name, _)| name == "spring_asymmetry")
+        .unwrap()
+        .1;
+    assert!(
+        spring.absorbed < 0.05 && !spring.hard_to_detect(),
+        "{spring:?}"
+    );
 }
 
 /// The two-effect cases: `effects` hidden on the quick campaign of seed + 1, diagnosed and,

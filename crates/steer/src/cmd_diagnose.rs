@@ -59,12 +59,12 @@ pub fn run(args: Args) -> Result<(), String> {
     };
     let d = diagnose(&campaign, &model, opts).map_err(|e| e.to_string())?;
     let mut csv = String::from(
-        "round,included,rank,effect,explained_screen,explained_refit,chi2_per_n_after,delta_bic,model_evaluations,seconds,signature,expected_signature\n",
+        "round,included,rank,effect,explained_screen,explained_refit,chi2_per_n_after,delta_bic,absorbed_by_baseline,distinct_rms_at_bound_noise_units,model_evaluations,seconds,signature,expected_signature\n",
     );
     for (k, r) in d.rounds.iter().enumerate() {
         for (rank, c) in r.candidates.iter().enumerate() {
             csv.push_str(&format!(
-                "{},{},{},{},{:.4},{},{:.4},{:.1},{},{:.2},\"{}\",\"{}\"\n",
+                "{},{},{},{},{:.4},{},{:.4},{:.1},{:.4},{},{},{:.2},\"{}\",\"{}\"\n",
                 k + 1,
                 r.included.join("+"),
                 rank + 1,
@@ -73,6 +73,10 @@ pub fn run(args: Args) -> Result<(), String> {
                 c.refitted.map_or(String::new(), |f| format!("{f:.4}")),
                 c.rss / d.n as f64,
                 c.delta_bic,
+                c.separability.absorbed,
+                c.separability
+                    .distinct_rms_at_bound
+                    .map_or(String::new(), |x| format!("{x:.3}")),
                 c.evaluations,
                 c.seconds,
                 c.signature,
@@ -96,6 +100,13 @@ pub fn run(args: Args) -> Result<(), String> {
             "with_named_effects": d.chi2_as_given,
         },
         "baseline_fit": d.baseline.iter().map(fitted_json).collect::<Vec<_>>(),
+        // how far these runs tell each candidate from the baseline's free parameters
+        "separability": d.separability.iter().map(|(name, s)| serde_json::json!({
+            "effect": name,
+            "absorbed_by_baseline": s.absorbed,
+            "distinct_rms_at_bound_noise_units": s.distinct_rms_at_bound,
+            "hard_to_detect": s.hard_to_detect(),
+        })).collect::<Vec<_>>(),
         "rounds": d.rounds.iter().map(|r| serde_json::json!({
             "included": r.included,
             "candidates": r.candidates.iter().map(|c| serde_json::json!({

@@ -181,6 +181,34 @@ fn diagnose_on_table2_names_spring_asymmetry_and_writes_its_outputs() {
             .unwrap();
     assert_eq!(json["search_orbit_model"], "mean-value");
     assert_eq!(json["named"][0], "spring_asymmetry", "{err}");
+    // Mean torques over constant-speed strokes: a backlash acts only where the motion
+    // reverses, so these runs cannot show it at any width; a spring asymmetry's
+    // direction-dependent step is nothing the baseline's frictions can make
+    let sep = |effect: &str| -> serde_json::Value {
+        json["separability"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["effect"] == effect)
+            .unwrap_or_else(|| panic!("{effect} not in {}", json["separability"]))
+            .clone()
+    };
+    assert_eq!(
+        sep("backlash")["hard_to_detect"],
+        true,
+        "{}",
+        json["separability"]
+    );
+    assert!(
+        sep("spring_asymmetry")["absorbed_by_baseline"]
+            .as_f64()
+            .unwrap()
+            < 0.1,
+        "{}",
+        json["separability"]
+    );
+    assert_eq!(sep("spring_asymmetry")["hard_to_detect"], false);
+    assert!(err.contains("these runs cannot show backlash"), "{err}");
     // the decisions are on the model as given: its χ²/n after the named effect is reported
     let after = json["chi2_per_n"]["with_named_effects"].as_f64().unwrap();
     let before = json["chi2_per_n"]["after_baseline_fit"].as_f64().unwrap();

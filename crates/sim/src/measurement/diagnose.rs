@@ -35,7 +35,13 @@
 //! 10; the verdict is *high* when in addition the residual left is within 2× the noise
 //! variance (χ²/n ≤ 2) and what it leaves is at most half of what the runner-up leaves;
 //! *medium* when it explains but one of those fails; otherwise the report states that no
-//! candidate explains the residual.
+//! candidate explains the residual. A residual within 1.5× the noise variance (χ²/n ≤ 1.5,
+//! [`NOISE_LEVEL_CHI2`]) after the baseline fit has nothing to explain.
+//!
+//! Blind spots. Nothing to explain is not nothing missing: for every candidate the report
+//! gives how much of its imprint on these runs the baseline's free parameters reproduce, and
+//! how large the rest is with the candidate at its bound ([`Separability`]); the candidates
+//! whose rest could hide within the noise level are named as ones these runs cannot show.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -151,6 +157,72 @@ pub struct Candidate {
     /// Weighted residual and Jacobian columns (baseline, then the candidate's parameters;
     /// normalised) at the refit (empty if not refitted).
     pub jacobian: (Vec<f64>, Vec<Vec<f64>>),
+    /// How far these runs can tell the candidate from the baseline's free parameters.
+    pub separability: Separability,
+}
+
+/// How much of a candidate's imprint on these runs the baseline's free parameters can make
+/// too, from the screen's sensitivities (linear), for its most separable parameter. An effect
+/// whose imprint the baseline absorbs cannot be found on these runs whatever its size: a
+/// hidden flow torque on the Table 1 conditions grows with the flow as column viscous
+/// friction grows with the speed, so after the baseline fit nothing is left to explain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separability {
+    /// Share of the imprint (sum of squares) that the baseline's parameters reproduce, 0–1.
+    pub absorbed: f64,
+    /// RMS of the part they cannot reproduce with the parameter at its bound, in units of the
+    /// noise (weighted residual per entry, linear extrapolation from the screen's probe);
+    /// `None` without a finite bound.
+    pub distinct_rms_at_bound: Option<f64>,
+}
+
+impl Separability {
+    /// Below this RMS of what the baseline cannot absorb, at the candidate's bound, the
+    /// candidate is reported as hard to detect on these runs (the noise's own RMS is 1): it
+    /// adds less than 0.5 to χ²/n, so on its own it leaves a residual the diagnosis calls
+    /// noise level ([`NOISE_LEVEL_CHI2`]).
+    pub const HARD_TO_DETECT: f64 = std::f64::consts::FRAC_1_SQRT_2; // √(NOISE_LEVEL_CHI2 − 1)
+
+    /// Of one candidate's screen columns `cols` (responses to one typical scale of each of
+    /// `params`), against the baseline's columns `base_cols`; `n` residual entries.
+    fn of(params: &[Free], cols: &[Vec<f64>], base_cols: &[Vec<f64>], n: usize) -> Self {
+        let mut best = Separability {
+            absorbed: 1.0,
+            distinct_rms_at_bound: None,
+        };
+        let mut best_distinct = -1.0;
+        for (p, c) in params.iter().zip(cols) {
+            let total: f64 = c.iter().map(|x| x * x).sum();
+            if total <= 0.0 {
+                continue;
+            }
+            let distinct = lsq::project(c, base_cols).1.min(total);
+            let share = distinct / total;
+            // the probe went up one scale unless that crossed the upper bound
+            let room = if p.value + p.scale <= p.upper {
+                (p.upper - p.value) / p.scale
+            } else {
+                (p.value - p.lower) / p.scale
+            };
+            let at_bound = room
+                .is_finite()
+                .then(|| (distinct * room * room / n.max(1) as f64).sqrt());
+            if share > best_distinct {
+                best_distinct = share;
+                best = Separability {
+                    absorbed: 1.0 - share,
+                    distinct_rms_at_bound: at_bound,
+                };
+            }
+        }
+        best
+    }
+
+    /// Whether the candidate could not stand out of the noise on these runs even at its bound.
+    pub fn hard_to_detect(&self) -> bool {
+        self.distinct_rms_at_bound
+            .is_some_and(|r| r < Self::HARD_TO_DETECT)
+    }
 }
 
 /// `explained`, a fraction of a round's weighted RSS `round_rss`, as a fraction of the part
@@ -202,6 +274,9 @@ pub struct Diagnosis {
     pub search_orbit: Option<OrbitModel>,
     /// The rounds (one, or two when a second effect is sought).
     pub rounds: Vec<Round>,
+    /// Every candidate's [`Separability`] from the baseline on these runs (round one's screen,
+    /// or probes of their own when the baseline fit leaves nothing to explain).
+    pub separability: Vec<(String, Separability)>,
     /// Named causes, in order (empty when none explains).
     pub named: Vec<String>,
     /// Confidence in the first named cause.
@@ -221,6 +296,9 @@ pub struct Diagnosis {
 /// Least fraction of the residual above the noise that a best candidate must remove in the
 /// search to be judged again on the model as given (see [`diagnose`]).
 const CONFIRM_AS_GIVEN: f64 = 0.25;
+
+/// χ²/n at or below which the residual is at noise level and there is nothing to explain.
+pub const NOISE_LEVEL_CHI2: f64 = 1.5;
 
 fn chi2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64
@@ -371,21 +449,10 @@ fn refitted(model: &Model, c: &Candidate) -> Result<Model, SimError> {
     parameters::apply(&m, &free, &values).map_err(SimError::Calibration)
 }
 
-/// Screen + refit of every candidate not yet in `model`, against residual `r0` of `model`
-/// whose baseline sensitivities are `base_cols`.
-#[allow(clippy::too_many_arguments)]
-fn round(
-    evaluator: &Evaluator,
-    model: &Model,
-    included: &[String],
-    r0: &[f64],
-    base_params: &[Free],
-    base_cols: &[Vec<f64>],
-    opts: &DiagnoseOptions,
-    criteria0: Criteria,
-) -> Result<Round, SimError> {
-    let rss0: f64 = r0.iter().map(|x| x * x).sum();
-    // probes
+/// One evaluation per parameter of every candidate not yet in `model`, each a typical scale
+/// away from its value: the screen's columns (change of the residual `r0`) per candidate, and
+/// the batch's wall time (s).
+fn probe(evaluator: &Evaluator, model: &Model, r0: &[f64]) -> Result<(Vec<Screen>, f64), SimError> {
     let t0 = Instant::now();
     let mut screens = Vec::new();
     let mut probes = Vec::new();
@@ -415,7 +482,6 @@ fn round(
     }
     let sims = evaluator.residuals_many(&probes)?;
     let probe_seconds = t0.elapsed().as_secs_f64();
-    let total_probes = probes.len().max(1);
     let mut it = sims.into_iter();
     for s in &mut screens {
         for p in &s.params {
@@ -429,6 +495,49 @@ fn round(
                 .push(r.iter().zip(r0).map(|(a, b)| (a - b) / step).collect());
         }
     }
+    Ok((screens, probe_seconds))
+}
+
+/// The candidates these runs could not show even at their bounds, if any, as a reason.
+fn hard_to_detect_reason(separability: &[(String, Separability)]) -> Option<String> {
+    let hard: Vec<String> = separability
+        .iter()
+        .filter(|(_, s)| s.hard_to_detect())
+        .map(|(name, s)| {
+            format!(
+                "{name} ({:.0} % of its imprint absorbed by the baseline; the rest {:.2}× the noise \
+                 at its bound)",
+                100.0 * s.absorbed,
+                s.distinct_rms_at_bound.unwrap_or(0.0)
+            )
+        })
+        .collect();
+    (!hard.is_empty()).then(|| {
+        format!(
+            "these runs cannot show {}: even at its bounds, what the baseline's parameters \
+             cannot reproduce of each stays within the noise level (linear estimate); runs under \
+             other conditions would be needed to rule it out",
+            hard.join(", ")
+        )
+    })
+}
+
+/// Screen + refit of every candidate not yet in `model`, against residual `r0` of `model`
+/// whose baseline sensitivities are `base_cols`.
+#[allow(clippy::too_many_arguments)]
+fn round(
+    evaluator: &Evaluator,
+    model: &Model,
+    included: &[String],
+    r0: &[f64],
+    base_params: &[Free],
+    base_cols: &[Vec<f64>],
+    opts: &DiagnoseOptions,
+    criteria0: Criteria,
+) -> Result<Round, SimError> {
+    let rss0: f64 = r0.iter().map(|x| x * x).sum();
+    let (screens, probe_seconds) = probe(evaluator, model, r0)?;
+    let total_probes = screens.iter().map(|s| s.params.len()).sum::<usize>().max(1);
     // linear screen with bounds kept by dropping columns that would cross them
     let mut candidates: Vec<Candidate> = Vec::new();
     for s in &screens {
@@ -475,6 +584,7 @@ fn round(
             seconds: probe_seconds * n_probe as f64 / total_probes as f64,
             baseline: linear_estimate(base_params, &base_coef),
             jacobian: (Vec::new(), Vec::new()),
+            separability: Separability::of(&s.params, &s.cols, base_cols, r0.len()),
         });
     }
     candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
@@ -621,9 +731,10 @@ pub fn diagnose(
     let mut chi2_named = chi2_initial.min(chi2_baseline);
     let confidence;
     let statement;
+    let separability: Vec<(String, Separability)>;
     // the search's baseline fit is not the model as given's: keep whichever is closer
     let given_is_closer = chi2_initial < chi2_baseline;
-    if chi2_initial.min(chi2_baseline) <= 1.5 {
+    if chi2_initial.min(chi2_baseline) <= NOISE_LEVEL_CHI2 {
         confidence = Confidence::None;
         statement = if given_is_closer {
             format!(
@@ -635,6 +746,19 @@ pub fn diagnose(
             )
         };
         reasons.push(statement.clone());
+        // nothing to explain is not the same as nothing missing: say which candidates these
+        // runs could not show (one probe per parameter)
+        let (screens, _) = probe(&evaluator, &fitted_model, &r_b)?;
+        separability = screens
+            .iter()
+            .map(|sc| {
+                (
+                    sc.name.clone(),
+                    Separability::of(&sc.params, &sc.cols, &base_cols, n),
+                )
+            })
+            .collect();
+        reasons.extend(hard_to_detect_reason(&separability));
     } else {
         let r1 = round(
             &evaluator,
@@ -646,6 +770,11 @@ pub fn diagnose(
             &opts,
             crit_b,
         )?;
+        separability = r1
+            .candidates
+            .iter()
+            .map(|c| (c.name.clone(), c.separability))
+            .collect();
         let best = r1.candidates[0].clone();
         let second = r1.candidates.get(1).cloned();
         let mut f1 = best.explained();
@@ -887,8 +1016,12 @@ pub fn diagnose(
             chi2_baseline
         ));
     }
+    if !rounds.is_empty() {
+        reasons.extend(hard_to_detect_reason(&separability));
+    }
     Ok(Diagnosis {
         baseline,
+        separability,
         n,
         chi2_initial,
         chi2_baseline,
@@ -903,4 +1036,54 @@ pub fn diagnose(
         seconds: t_all.elapsed().as_secs_f64(),
         model: out_model,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn free(upper: f64) -> Free {
+        Free {
+            key: "x.magnitude".into(),
+            unit: "1",
+            factor: 1.0,
+            value: 0.0,
+            lower: 0.0,
+            upper,
+            scale: 1.0,
+        }
+    }
+
+    #[test]
+    fn separability_by_hand() {
+        // baseline column (1, 1, 0, 0); the candidate's (1, 1, 1, 1) per unit scale: the
+        // baseline reproduces (1, 1, 0, 0), half of its sum of squares; the rest (0, 0, 1, 1)
+        // at the bound, 3 scales up, has a sum of squares 2·9 = 18 over 4 entries: RMS √4.5
+        // the threshold is the RMS that adds exactly the noise level's margin to χ²/n
+        let t = Separability::HARD_TO_DETECT;
+        assert!((t * t - (NOISE_LEVEL_CHI2 - 1.0)).abs() < 1e-15);
+        let base = vec![vec![1.0, 1.0, 0.0, 0.0]];
+        let s = Separability::of(&[free(3.0)], &[vec![1.0, 1.0, 1.0, 1.0]], &base, 4);
+        assert!((s.absorbed - 0.5).abs() < 1e-12, "{s:?}");
+        assert!((s.distinct_rms_at_bound.unwrap() - 4.5f64.sqrt()).abs() < 1e-12);
+        assert!(!s.hard_to_detect());
+        // the same imprint a tenth as strong: RMS 0.212 at the bound, within the noise level
+        let weak = Separability::of(&[free(3.0)], &[vec![0.1; 4]], &base, 4);
+        assert!(weak.hard_to_detect(), "{weak:?}");
+        // an imprint the baseline makes exactly is absorbed whole, whatever its size
+        let same = Separability::of(&[free(1e6)], &[vec![5.0, 5.0, 0.0, 0.0]], &base, 4);
+        assert!(
+            (same.absorbed - 1.0).abs() < 1e-12 && same.hard_to_detect(),
+            "{same:?}"
+        );
+        // the most separable of two parameters decides; no finite bound, no RMS at it
+        let two = Separability::of(
+            &[free(f64::INFINITY), free(2.0)],
+            &[vec![1.0, 1.0, 1.0, 1.0], vec![2.0, 2.0, 0.0, 0.0]],
+            &base,
+            4,
+        );
+        assert!((two.absorbed - 0.5).abs() < 1e-12 && two.distinct_rms_at_bound.is_none());
+        assert!(!two.hard_to_detect());
+    }
 }
