@@ -564,3 +564,52 @@ fn an_inside_out_mesh_is_named_or_changes_nothing() {
         }
     }
 }
+
+#[test]
+fn swapped_ports_or_a_lobe_angle_off_the_rollers_are_errors() {
+    let c = Case::new();
+    let text = c.manifest_text();
+    // IN and OUT exchanged: every chamber fills through OUT (was a table with the two
+    // swapped and no message).
+    let swapped = text
+        .replace("_commutator_in.stl", "_commutator_TMP.stl")
+        .replace("_commutator_out.stl", "_commutator_in.stl")
+        .replace("_commutator_TMP.stl", "_commutator_out.stl");
+    let e = c.fails_manifest(&swapped);
+    assert!(
+        e.contains("against the flow") && e.contains("swapped") && e.contains("100 %"),
+        "{e}"
+    );
+    // Lobe 1 put in a valley (15° and half a pitch off): chamber boundaries in the valleys,
+    // 131-140 cm³/rev instead of 60 (was only a warning against [nominal]).
+    for lobe in ["15 deg", "25.714 deg"] {
+        let off = text.replace(
+            "first_lobe_angle = \"0 deg\"",
+            &format!("first_lobe_angle = \"{lobe}\""),
+        );
+        let e = c.fails_manifest(&off);
+        assert!(e.contains("first_lobe_angle"), "{e}");
+    }
+    // A lobe angle a whole pitch on, or a few degrees off, is the same motor.
+    for lobe in ["51.428571 deg", "5 deg"] {
+        let m = c.dir.path().join("ok.manifest.toml");
+        std::fs::write(
+            &m,
+            text.replace(
+                "first_lobe_angle = \"0 deg\"",
+                &format!("first_lobe_angle = \"{lobe}\""),
+            ),
+        )
+        .unwrap();
+        run(
+            &c.p("_rotor.stl"),
+            &c.p("_stator.stl"),
+            &m,
+            1.0,
+            &c.out(),
+            None,
+            "test",
+        )
+        .unwrap();
+    }
+}

@@ -91,6 +91,7 @@ impl GerotorSet {
             });
         }
         self.check_in_and_out_apart(&t)?;
+        self.check_flow_direction(&t)?;
         let s = summarize(&t, &self.section);
         Ok((t, s))
     }
@@ -148,6 +149,54 @@ impl GerotorSet {
         })
     }
 }
+
+impl GerotorSet {
+    /// A chamber fills through IN and empties through OUT (the table's convention). Volume
+    /// swept through a connection against that, beyond [`MAX_AGAINST_FLOW_FRACTION`] of the
+    /// volume swept with it, is a wrong input: IN and OUT swapped, or a first lobe angle that
+    /// puts the chamber boundaries in the valleys (a wrong split and displacement).
+    fn check_flow_direction(&self, t: &OrbitTable) -> Result<(), GeometryError> {
+        let (mut with, mut against) = (0.0, 0.0);
+        for c in 0..t.n {
+            for (o, &d) in t.opening[c].iter().zip(&t.dvdtheta[c]) {
+                let (fill, empty) = (d.max(0.0), (-d).max(0.0));
+                if o.in_area > 0.0 {
+                    with += fill;
+                    against += empty;
+                }
+                if o.out_area > 0.0 {
+                    with += empty;
+                    against += fill;
+                }
+            }
+        }
+        if against <= MAX_AGAINST_FLOW_FRACTION * with {
+            return Ok(());
+        }
+        let m = &self.manifest;
+        Err(GeometryError::InvalidGeometry {
+            path: m.path.clone(),
+            message: format!(
+                "the chambers fill through OUT or empty through IN: {:.0} % of the volume they \
+                 sweep goes through a connection against the flow, {:.0} % with it (a working \
+                 commutation: 0 %). Either commutator_in ({}) and commutator_out ({}) are \
+                 swapped, or [kinematics] first_lobe_angle ({:.3} deg) is not the polar angle \
+                 of a stator lobe (roller) in the mesh",
+                100.0 * against / (with + against),
+                100.0 * with / (with + against),
+                m.commutator_in.display(),
+                m.commutator_out.display(),
+                m.first_lobe_angle.to_degrees()
+            ),
+        })
+    }
+}
+
+/// Largest ratio of the volume a chamber sweeps through a connection against the flow to
+/// the volume swept with it: a commutation δ of gear angle late gives (1 − cos 6δ)/(1 + cos 6δ)
+/// on six teeth, 0.003 at 1°, 0.2 at 8°; the shipped motors give 0, swapped ports infinity, a
+/// lobe angle 15° off 0.33.
+pub const MAX_AGAINST_FLOW_FRACTION: f64 = 0.2;
 
 /// Largest fraction of a revolution's angles at which one chamber may be open to IN and OUT
 /// together before the commutation is taken for a wrong input (see
