@@ -477,3 +477,38 @@ fn a_broken_obj_face_names_its_line() {
         ],
     );
 }
+
+#[test]
+fn a_triangle_count_short_of_the_file_is_named() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let bytes = std::fs::read(&l).unwrap();
+    let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap());
+    // The count 100 short: the last 100 triangles were dropped (was: "not watertight").
+    let mut short = bytes.clone();
+    short[80..84].copy_from_slice(&(n - 100).to_le_bytes());
+    let p = v.path("sleeve_count.stl");
+    std::fs::write(&p, &short).unwrap();
+    v.fails(
+        &s,
+        &p,
+        &v.manifest(),
+        &["sleeve_count.stl", "announces", "room for 100 more"],
+    );
+    // Two files joined: the second part was dropped and a table written without a word.
+    let mut joined = bytes.clone();
+    joined.extend_from_slice(&bytes[84..]);
+    std::fs::write(&p, &joined).unwrap();
+    v.fails(
+        &s,
+        &p,
+        &v.manifest(),
+        &["sleeve_count.stl", "files were joined"],
+    );
+    // A few bytes of padding after the last triangle are not a triangle: accepted.
+    let mut padded = bytes;
+    padded.extend_from_slice(&[0u8; 20]);
+    std::fs::write(&p, &padded).unwrap();
+    let (ok, stderr) = v.run(&s, &p, &v.manifest());
+    assert!(ok, "{stderr}");
+}

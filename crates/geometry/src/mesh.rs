@@ -220,6 +220,20 @@ fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             actual_bytes: bytes.len() as u64,
         });
     }
+    // Whole triangle records beyond the announced count would be dropped without a word (a
+    // count written wrong, or two files joined); a few bytes of trailing padding are not.
+    let extra = (bytes.len() as u64 - expected) / 50;
+    if extra > 0 {
+        return Err(GeometryError::NotAMesh {
+            path: path.into(),
+            reason: format!(
+                "the binary STL header announces {announced} triangles ({expected} bytes), but \
+                 the file has {} bytes, room for {extra} more: the triangle count is wrong or \
+                 files were joined; export the part again",
+                bytes.len()
+            ),
+        });
+    }
     if announced == 0 {
         return Err(GeometryError::EmptyMesh { path: path.into() });
     }
