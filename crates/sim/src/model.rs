@@ -668,6 +668,20 @@ impl Model {
                 width: 0.2e5,
             },
         };
+        // the relief would cap P below stand-by: the bypass never governs and the closed
+        // centre sits at max_pressure instead of the margin
+        if supply.relief.cracking <= supply.bypass.cracking {
+            return Err(SimError::value(
+                f,
+                "supply.max_pressure",
+                format!(
+                    "{} bar is not above supply.margin ({} bar), the stand-by pressure: raise \
+                     max_pressure or lower margin",
+                    supply.relief.cracking / 1e5,
+                    supply.bypass.cracking / 1e5
+                ),
+            ));
+        }
         let driver = SteeringWheelActuator {
             kp: si_in(
                 &raw.driver.kp,

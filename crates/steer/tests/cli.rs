@@ -407,3 +407,21 @@ fn conditions_too_close_for_distinct_file_names_are_rejected() {
         ],
     );
 }
+
+#[test]
+fn a_supply_relief_below_stand_by_is_rejected() {
+    let dir = tree();
+    edit(
+        &dir.path().join("sim/models/baseline.toml"),
+        "max_pressure = \"210 bar\"",
+        "max_pressure = \"15 bar\"",
+    );
+    expect_failure(
+        dir.path(),
+        &[
+            "baseline.toml",
+            "supply.max_pressure",
+            "supply.margin (20 bar)",
+        ],
+    );
+}
