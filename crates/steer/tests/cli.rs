@@ -425,3 +425,19 @@ fn a_supply_relief_below_stand_by_is_rejected() {
         ],
     );
 }
+
+#[test]
+fn a_rig_relief_the_supply_cannot_reach_is_rejected() {
+    // P is capped at 40 bar, so the 50 bar rig relief would never open: the run was of 40
+    // bar under the name 50 bar.
+    let dir = tree();
+    edit(
+        &dir.path().join("sim/models/baseline.toml"),
+        "max_pressure = \"210 bar\"",
+        "max_pressure = \"40 bar\"",
+    );
+    expect_failure(
+        dir.path(),
+        &["small.toml", "relief_pressures[0]", "max_pressure (40 bar"],
+    );
+}
