@@ -72,6 +72,26 @@ impl OrbitTable {
                 format!("angle_deg spans {span}°, more than one revolution"),
             ));
         }
+        // closing the period bridges only the last step; a wider gap (angles in radians, a
+        // table cut short) would be bridged by one interpolated interval without a word
+        let step = rows
+            .windows(2)
+            .map(|w| w[1][0] - w[0][0])
+            .fold(0.0, f64::max);
+        let increasing = rows.windows(2).all(|w| w[1][0] > w[0][0]);
+        if increasing && 360.0 - span > step + 1e-6 {
+            return Err(table_err(
+                path,
+                format!(
+                    "angle_deg covers {x0}…{}°, not one revolution: {:.6}° are missing before \
+                     {}°, more than its largest step ({step}°). Are the angles in radians, or \
+                     is the table cut short? Regenerate it with `flowareas gerotor`",
+                    rows[rows.len() - 1][0],
+                    360.0 - span,
+                    x0 + 360.0
+                ),
+            ));
+        }
         if span < 360.0 - 1e-6 {
             // close the period with the first row
             let mut first = rows[0].clone();

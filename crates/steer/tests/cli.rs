@@ -441,3 +441,30 @@ fn a_rig_relief_the_supply_cannot_reach_is_rejected() {
         &["small.toml", "relief_pressures[0]", "max_pressure (40 bar"],
     );
 }
+
+#[test]
+fn an_orbit_table_short_of_a_revolution_is_rejected() {
+    let dir = tree();
+    let path = dir.path().join("areas/orbit_60.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // angle_deg written in radians (0 … 6.28): was closed to 360° by one interpolated interval
+    let radians: Vec<String> = std::iter::once(lines[0].to_string())
+        .chain(lines[1..].iter().map(|l| {
+            let (a, rest) = l.split_once(',').unwrap();
+            format!("{},{rest}", a.parse::<f64>().unwrap().to_radians())
+        }))
+        .collect();
+    std::fs::write(&path, radians.join("\n") + "\n").unwrap();
+    expect_failure(
+        dir.path(),
+        &["orbit_60.csv", "not one revolution", "radians"],
+    );
+    // half a revolution of rows
+    let half = lines[..lines.len() / 2 + 1].join("\n") + "\n";
+    std::fs::write(&path, half).unwrap();
+    expect_failure(
+        dir.path(),
+        &["orbit_60.csv", "not one revolution", "cut short"],
+    );
+}
