@@ -200,3 +200,40 @@ fn csv_wheel_angles_beyond_ten_turns_are_refused() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn an_infinite_sweep_value_is_refused_with_its_key() {
+    // A shift or stretch by inf gave a finite table (every row an end value) and ran.
+    let tmp = tempfile::tempdir().unwrap();
+    let man = short_sine(tmp.path(), "short", "75 deg");
+    for (key, value) in [
+        ("table.P-LG.shift", "\"inf deg\""),
+        ("table.LS-T.stretch", "inf"),
+        ("model.supply.flow", "\"-inf L/min\""),
+    ] {
+        let p = tmp.path().join("sweep.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "tractor = \"{}\"\nmanoeuvre = \"{}\"\n[[parameter]]\nkeys = [\"{key}\"]\nvalues = [{value}]\n",
+                abs("sim/models/tractor.toml").display(),
+                man.display()
+            ),
+        )
+        .unwrap();
+        let out = tmp.path().join("o");
+        let e = failed(&steer(&[
+            "sweep",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert!(
+            e.contains("sweep.toml")
+                && e.contains("parameter[0].values[0]")
+                && e.contains("finite"),
+            "{key}: {e}"
+        );
+        assert!(!out.exists());
+    }
+}

@@ -250,6 +250,13 @@ fn check_value(target: &Target, op: OpKind, value: &toml::Value) -> Result<(), S
         QuantityText::from_value(value)
             .ok_or_else(|| format!("{value} is not a number with a unit"))
     };
+    // a shift or stretch by ±inf gives a finite table (every row the end value): no later
+    // check would see it
+    if let Some(v) = QuantityText::from_value(value)
+        && !v.number.is_finite()
+    {
+        return Err(format!("{value} is not a finite number"));
+    }
     match target {
         Target::Table {
             kind: TableKind::Shift,
