@@ -272,9 +272,12 @@ impl Manoeuvre {
                 let blend = si_in(blend, Kind::Time, f, "wheel.blend", 1e-3, 10.0)?;
                 WheelCommand::Hermite(ramps(f, angle(start, "wheel.start")?, blend, segments)?)
             }
-            RawWheel::Steps { start, steps } => {
-                WheelCommand::Hermite(step_knots(f, angle(start, "wheel.start")?, steps)?)
-            }
+            RawWheel::Steps { start, steps } => WheelCommand::Hermite(step_knots(
+                f,
+                angle(start, "wheel.start")?,
+                steps,
+                duration,
+            )?),
             RawWheel::Csv { file } => {
                 let p = path.parent().unwrap_or(Path::new(".")).join(file);
                 WheelCommand::Hermite(csv_knots(&p)?)
@@ -427,7 +430,12 @@ fn ramps(f: &Path, start: f64, blend: f64, segments: &[RawSegment]) -> Result<Ve
     Ok(knots)
 }
 
-fn step_knots(f: &Path, start: f64, steps: &[RawStep]) -> Result<Vec<Knot>, SimError> {
+fn step_knots(
+    f: &Path,
+    start: f64,
+    steps: &[RawStep],
+    duration: f64,
+) -> Result<Vec<Knot>, SimError> {
     if steps.is_empty() {
         return Err(SimError::value(
             f,
@@ -453,6 +461,18 @@ fn step_knots(f: &Path, start: f64, steps: &[RawStep]) -> Result<Vec<Knot>, SimE
             -MAX_WHEEL_ANGLE,
             MAX_WHEEL_ANGLE,
         )?;
+        // a step at or after the end would never be applied: the run would be of the angle
+        // before it, under the step's name
+        if at >= duration {
+            return Err(SimError::value(
+                f,
+                &format!("{key}.at"),
+                format!(
+                    "starts at {at} s, not before the end of the run (duration = {duration} s): \
+                     the wheel would never get there; move the step or lengthen the duration"
+                ),
+            ));
+        }
         let last = knots.last().unwrap().t;
         if at < last {
             return Err(SimError::value(
@@ -768,6 +788,11 @@ steps = [{ at = "1 s", to = "60 deg", rise = "0.2 s" }]
             (
                 "speed = \"30 km/h\"\nduration = \"5 s\"\n[wheel]\ntype = \"steps\"\nsteps = [{ at = \"1 s\", to = \"10 deg\", rise = \"1 s\" }, { at = \"1.5 s\", to = \"0 deg\", rise = \"1 s\" }]\n",
                 "wheel.steps[1].at",
+            ),
+            (
+                // at the end of a 2 s run: the run was of the straight wheel, no message
+                "speed = \"30 km/h\"\nduration = \"2 s\"\n[wheel]\ntype = \"steps\"\nsteps = [{ at = \"2 s\", to = \"60 deg\", rise = \"0.2 s\" }]\n",
+                "wheel.steps[0].at",
             ),
         ] {
             let p = write(dir.path(), "bad.toml", text);
