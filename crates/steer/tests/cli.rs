@@ -387,6 +387,22 @@ fn calibrate_relief_out_of_bounds_is_rejected_before_running() {
         );
         assert!(!dir.path().join("out").exists());
     }
+    // within the rig's bounds but above the model's 210 bar supply relief: never reached
+    let (ok, err) = steer(
+        &[
+            "calibrate",
+            "sim/rig/table1.toml",
+            "--relief=300 bar",
+            "--out",
+            "out",
+        ],
+        dir.path(),
+    );
+    assert!(
+        !ok && err.contains("not below the supply's max_pressure (210 bar"),
+        "{err}"
+    );
+    assert!(!dir.path().join("out").exists());
 }
 
 #[test]
