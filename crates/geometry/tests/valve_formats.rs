@@ -115,3 +115,50 @@ fn a_rigid_motion_declared_in_the_manifest_gives_the_same_table() {
     // Moved coordinates are rounded to f32 (≈ 4e-6 mm at 50 mm): far below this.
     assert!(diff < 1e-3 * max_area, "{diff}");
 }
+
+#[test]
+fn a_slice_below_the_grooves_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    generate(d);
+    let m = d.join("valve.manifest.toml");
+    let text = std::fs::read_to_string(&m).unwrap();
+    assert!(text.contains("slice_depth = \"0.05 mm\""), "{text}");
+    // the reference spool's grooves are 1.5 mm deep: a 2 mm slice passes under them
+    let deep = d.join("deep.manifest.toml");
+    std::fs::write(
+        &deep,
+        text.replace("slice_depth = \"0.05 mm\"", "slice_depth = \"2 mm\""),
+    )
+    .unwrap();
+    let opts = hydrosteer_geometry::valve::SweepOptions {
+        step_deg: 1.0,
+        range_deg: 5.0,
+        ..Default::default()
+    };
+    let t = hydrosteer_geometry::valve::flow_table(
+        &d.join("spool.stl"),
+        &d.join("sleeve.stl"),
+        &deep,
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(t.summary.spool_grooves, 0);
+    assert!(
+        t.warnings
+            .iter()
+            .any(|w| w.contains("cuts no groove") && w.contains("slice_depth")),
+        "{:?}",
+        t.warnings
+    );
+    // at the manifest's own depth: grooves found, no such warning
+    let ok = hydrosteer_geometry::valve::flow_table(
+        &d.join("spool.stl"),
+        &d.join("sleeve.stl"),
+        &m,
+        &opts,
+    )
+    .unwrap();
+    assert!(ok.summary.spool_grooves > 0);
+    assert!(!ok.warnings.iter().any(|w| w.contains("cuts no groove")));
+}

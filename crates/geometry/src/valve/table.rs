@@ -1130,9 +1130,20 @@ fn tabulate(
                 .collect()
         })
         .collect();
+    let spool_grooves = spool_open.iter().filter(|o| !o.to_tank).count();
+    if spool_grooves == 0 {
+        // not an error: a spool may meter through drillings only; but a slice below the
+        // grooves' bottom gives the same table of zeros for every groove connection
+        warnings.push(format!(
+            "the spool slice at radius {:.3} mm cuts no groove, so every connection through a \
+             spool groove (P-LG, LG-L, ...) is zero: if the spool has grooves, the manifest's \
+             slice_depth is deeper than they are; make it smaller than the groove depth",
+            s_spool * 1e3
+        ));
+    }
     let summary = OpeningsSummary {
         sleeve_per_port: names.iter().cloned().zip(per_port).collect(),
-        spool_grooves: spool_open.iter().filter(|o| !o.to_tank).count(),
+        spool_grooves,
         spool_tank_openings: spool_open.iter().filter(|o| o.to_tank).count(),
         sleeve_slice_radius_mm: s_sleeve * 1e3,
         spool_slice_radius_mm: s_spool * 1e3,
