@@ -261,3 +261,35 @@ fn nothing_to_compare_and_implausible_time_bases_are_errors() {
         "{e}"
     );
 }
+
+#[test]
+fn a_relief_the_models_supply_cannot_reach_is_an_error_before_any_run() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let c = Campaign::load(&repo.join("sim/campaigns/table2.toml")).unwrap();
+    let mut model =
+        hydrosteer_sim::model::Model::load(&repo.join("sim/models/baseline.toml")).unwrap();
+    assert!(c.check_model(&model).is_ok());
+    // Table 2 at 100 bar on a supply capped at 90 bar: the rig reliefs never open, and the
+    // means would have been of a 90 bar run under the 100 bar row's name
+    model.supply.relief.cracking = 90e5;
+    let started = std::time::Instant::now();
+    for e in [
+        c.check_model(&model).unwrap_err().to_string(),
+        hydrosteer_sim::measurement::compare::compare(&c, &model)
+            .err()
+            .unwrap()
+            .to_string(),
+    ] {
+        assert!(
+            e.contains("table2.toml")
+                && e.contains("row 1")
+                && e.contains("100 bar")
+                && e.contains("max_pressure (90 bar"),
+            "{e}"
+        );
+    }
+    assert!(
+        started.elapsed().as_secs_f64() < 1.0,
+        "refused before any run"
+    );
+}

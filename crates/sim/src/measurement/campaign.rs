@@ -29,7 +29,7 @@ use crate::error::SimError;
 use crate::measurement::channel::Channel;
 use crate::measurement::summary_table::{self, SummaryTable};
 use crate::measurement::time_series::{self, Missing, TimeSeries};
-use crate::model::read_toml;
+use crate::model::{Model, read_toml};
 use crate::rig::Rig;
 use crate::units::{Kind, Quantity, si_in};
 
@@ -247,6 +247,38 @@ const RELIEF_RANGE: (f64, f64) = (crate::rig::RELIEF_MIN_PA, crate::rig::RELIEF_
 const SPEED_RANGE: (f64, f64) = (crate::rig::SPEED_MIN, crate::rig::SPEED_MAX);
 
 impl Campaign {
+    /// Whether `model` can run every condition of the campaign: the supply caps P at its
+    /// max_pressure, so L and R never reach a rig relief at or above it, and the run would be
+    /// of the supply's pressure under the relief's name (as a rig file's relief_pressures).
+    pub fn check_model(&self, model: &Model) -> Result<(), SimError> {
+        let p_max = model.supply.relief.cracking;
+        let too_high = |relief: f64, what: String| -> Result<(), SimError> {
+            if relief < p_max {
+                return Ok(());
+            }
+            Err(SimError::value(
+                &self.path,
+                &what,
+                format!(
+                    "relief {} bar is not below the model's supply max_pressure ({} bar in {}): \
+                     the rig relief would never open; compare with a model whose supply reaches it",
+                    relief / 1e5,
+                    p_max / 1e5,
+                    model.path.display()
+                ),
+            ))
+        };
+        for r in &self.runs {
+            too_high(r.relief, format!("run {:?}", r.name))?;
+        }
+        for sm in &self.summaries {
+            for (k, row) in sm.table.rows.iter().enumerate() {
+                too_high(row.relief, format!("summary {:?} row {}", sm.name, k + 1))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Load a campaign and every file it names.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let raw: RawCampaign = read_toml(path)?;

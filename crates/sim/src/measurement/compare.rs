@@ -30,6 +30,7 @@ pub fn names(campaign: &Campaign) -> (Vec<String>, Vec<String>) {
 
 /// Compare `model` with every run of `campaign`.
 pub fn compare<'a>(campaign: &'a Campaign, model: &Model) -> Result<Comparison<'a>, SimError> {
+    campaign.check_model(model)?;
     let evaluator = Evaluator::new(campaign, None, usize::MAX);
     let simulated = evaluator
         .simulate_many(std::slice::from_ref(model))?

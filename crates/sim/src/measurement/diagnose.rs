@@ -657,6 +657,7 @@ pub fn diagnose(
     opts: DiagnoseOptions,
 ) -> Result<Diagnosis, SimError> {
     let t_all = Instant::now();
+    campaign.check_model(model)?;
     let campaign = &*crate::measurement::fit::tightened(campaign, opts.fit.solver_rtol);
     let mut evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
     if evaluator.is_empty() {

@@ -262,6 +262,7 @@ pub fn fit(
     with: &[String],
     opts: FitOptions,
 ) -> Result<FitResult, SimError> {
+    campaign.check_model(model)?;
     let campaign = &*tightened(campaign, opts.solver_rtol);
     let start = with_effects(model, with)?;
     let params = parameters::baseline_and_effects(&start);
