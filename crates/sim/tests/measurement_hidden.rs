@@ -216,7 +216,7 @@ fn passes(tag: &str, o: &Outcome, effects: &[&str]) -> bool {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 3 of 8 fail (about 85 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC, again 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise, and 2026-12-21 19:38 UTC with the affine baseline (83 s, was 128 s; the same outcomes to the last digit but two); pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0337 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); stiction named (medium) since 2026-12-21 22:05 UTC (its refit removes 46 % of the residual above the noise in the mean-value search, 76 % judged again on the model as given) but the fit with it reaches 0.0270, at the truth's own 0.0279 (0.0881 -> 0.0270, 3.3×); not named: flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 3 of 8 fail (about 85 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC, again 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise, and 2026-12-21 19:38 UTC with the affine baseline (83 s, was 128 s; the same outcomes to the last digit but two); pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0337 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); stiction named (medium) since 2026-12-21 22:05 UTC (its refit removes 46 % of the residual above the noise in the mean-value search, 76 % judged again on the model as given) but the fit with it reaches 0.0270, at the truth's own 0.0279 (0.0881 -> 0.0270, 3.3×); not named: flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit; since 2026-12-23 the diagnosis says these runs cannot show it: probed at its bound, 94 % absorbed, 0.34× the noise left): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
     let rig = rig();
     let mut failures = Vec::new();
@@ -235,6 +235,55 @@ fn every_effect_of_the_library() {
         }
     }
     assert!(failures.is_empty(), "failed: {failures:?}");
+}
+
+/// A flow torque hidden at its bound on the quick campaign (the sweep's seed for it) grows
+/// with the flow as the column's viscous friction grows with the speed: the baseline fit leaves
+/// the residual at noise level, and the diagnosis says these runs cannot show a flow torque
+/// (probed at its bound: 94 % of its imprint absorbed, 0.34× the noise left) rather than only
+/// that there is nothing to explain. Linear from one typical scale the probe had overstated
+/// the rest (46 % absorbed, 1.44×).
+#[test]
+fn a_hidden_flow_torque_is_reported_as_one_these_runs_cannot_show() {
+    let rig = rig();
+    let k = library().iter().position(|e| *e == "flow_torque").unwrap();
+    let spec = quick(seed() + k as u64);
+    let d = detectable_effects(
+        &rig,
+        &rig.model,
+        &["flow_torque"],
+        seed() + k as u64,
+        &spec,
+        IMPRINT_NOISES * spec.noise.torque_nm,
+    )
+    .unwrap();
+    let (c, _dir) = campaign(&rig, &d.truth, &spec, None);
+    let diag = diagnose(&c, &rig.model, DiagnoseOptions::default()).unwrap();
+    for r in &diag.reasons {
+        println!("   reason: {r}");
+    }
+    assert!(diag.named.is_empty(), "{:?}", diag.named);
+    let (_, flow) = diag
+        .separability
+        .iter()
+        .find(|(name, _)| name == "flow_torque")
+        .unwrap();
+    assert!(flow.probed_at_bound && flow.hard_to_detect(), "{flow:?}");
+    assert!(
+        diag.reasons
+            .iter()
+            .any(|r| r.starts_with("these runs cannot show flow_torque")),
+        "{:?}",
+        diag.reasons
+    );
+    // the runs do show the effects that leave a mark of their own
+    let spring = &diag
+        .separability
+        .iter()
+        .find(|(name, _)| name == "spring_asymmetry")
+        .unwrap()
+        .1;
+    assert!(!spring.hard_to_detect(), "{spring:?}");
 }
 
 /// The search on the mean-value orbit model, anchored on the model as given, names the hidden

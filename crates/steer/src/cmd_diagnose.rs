@@ -105,6 +105,7 @@ pub fn run(args: Args) -> Result<(), String> {
             "effect": name,
             "absorbed_by_baseline": s.absorbed,
             "distinct_rms_at_bound_noise_units": s.distinct_rms_at_bound,
+            "probed_at_bound": s.probed_at_bound,
             "hard_to_detect": s.hard_to_detect(),
         })).collect::<Vec<_>>(),
         "rounds": d.rounds.iter().map(|r| serde_json::json!({

@@ -174,6 +174,9 @@ pub struct Separability {
     /// noise (weighted residual per entry, linear extrapolation from the screen's probe);
     /// `None` without a finite bound.
     pub distinct_rms_at_bound: Option<f64>,
+    /// Whether the parameter was probed at its bound (else: linear from one typical scale,
+    /// which can overstate the rest for an effect that is not linear in its magnitude).
+    pub probed_at_bound: bool,
 }
 
 impl Separability {
@@ -183,35 +186,40 @@ impl Separability {
     /// noise level ([`NOISE_LEVEL_CHI2`]).
     pub const HARD_TO_DETECT: f64 = std::f64::consts::FRAC_1_SQRT_2; // √(NOISE_LEVEL_CHI2 − 1)
 
-    /// Of one candidate's screen columns `cols` (responses to one typical scale of each of
-    /// `params`), against the baseline's columns `base_cols`; `n` residual entries.
-    fn of(params: &[Free], cols: &[Vec<f64>], base_cols: &[Vec<f64>], n: usize) -> Self {
+    /// Of one candidate's screen (its columns: per typical scale, or at the bound where
+    /// probed there), against the baseline's columns `base_cols`; `n` residual entries.
+    fn of(screen: &Screen, base_cols: &[Vec<f64>], n: usize) -> Self {
         let mut best = Separability {
             absorbed: 1.0,
             distinct_rms_at_bound: None,
+            probed_at_bound: false,
         };
         let mut best_distinct = -1.0;
-        for (p, c) in params.iter().zip(cols) {
+        for ((p, c), &at_bound) in screen.params.iter().zip(&screen.cols).zip(&screen.at_bound) {
             let total: f64 = c.iter().map(|x| x * x).sum();
             if total <= 0.0 {
                 continue;
             }
             let distinct = lsq::project(c, base_cols).1.min(total);
             let share = distinct / total;
-            // the probe went up one scale unless that crossed the upper bound
-            let room = if p.value + p.scale <= p.upper {
+            // scales from the probe to the bound: the linear probe went up one scale unless
+            // that crossed the upper bound
+            let room = if at_bound {
+                1.0
+            } else if p.value + p.scale <= p.upper {
                 (p.upper - p.value) / p.scale
             } else {
                 (p.value - p.lower) / p.scale
             };
-            let at_bound = room
+            let rms = room
                 .is_finite()
                 .then(|| (distinct * room * room / n.max(1) as f64).sqrt());
             if share > best_distinct {
                 best_distinct = share;
                 best = Separability {
                     absorbed: 1.0 - share,
-                    distinct_rms_at_bound: at_bound,
+                    distinct_rms_at_bound: rms,
+                    probed_at_bound: at_bound,
                 };
             }
         }
@@ -346,7 +354,11 @@ fn signature(labels: &[Label], d: &[f64]) -> String {
 struct Screen {
     name: String,
     params: Vec<Free>,
+    /// Change of the residual per typical scale (linear probes), or at the bound (probes
+    /// there), per parameter.
     cols: Vec<Vec<f64>>,
+    /// Whether each column was probed at the parameter's bound.
+    at_bound: Vec<bool>,
 }
 
 /// The screen's linear estimate of parameters `params` (coefficients in typical scales),
@@ -452,7 +464,12 @@ fn refitted(model: &Model, c: &Candidate) -> Result<Model, SimError> {
 /// One evaluation per parameter of every candidate not yet in `model`, each a typical scale
 /// away from its value: the screen's columns (change of the residual `r0`) per candidate, and
 /// the batch's wall time (s).
-fn probe(evaluator: &Evaluator, model: &Model, r0: &[f64]) -> Result<(Vec<Screen>, f64), SimError> {
+fn probe(
+    evaluator: &Evaluator,
+    model: &Model,
+    r0: &[f64],
+    to_bound: bool,
+) -> Result<(Vec<Screen>, f64), SimError> {
     let t0 = Instant::now();
     let mut screens = Vec::new();
     let mut probes = Vec::new();
@@ -467,9 +484,18 @@ fn probe(evaluator: &Evaluator, model: &Model, r0: &[f64]) -> Result<(Vec<Screen
             .into_iter()
             .filter(|p| p.key.starts_with(&format!("{name}.")))
             .collect();
+        let mut at_bound = Vec::new();
         for (j, p) in params.iter().enumerate() {
             let up = p.value + p.scale;
-            let probe = if up <= p.upper { up } else { p.value - p.scale };
+            let bound = to_bound && up <= p.upper && p.upper.is_finite();
+            let probe = if bound {
+                p.upper
+            } else if up <= p.upper {
+                up
+            } else {
+                p.value - p.scale
+            };
+            at_bound.push(bound);
             let mut values: Vec<f64> = params.iter().map(|q| q.value).collect();
             values[j] = probe;
             probes.push(parameters::apply(&m, &params, &values).map_err(SimError::Calibration)?);
@@ -478,15 +504,16 @@ fn probe(evaluator: &Evaluator, model: &Model, r0: &[f64]) -> Result<(Vec<Screen
             name: name.to_string(),
             params,
             cols: Vec::new(),
+            at_bound,
         });
     }
     let sims = evaluator.residuals_many(&probes)?;
     let probe_seconds = t0.elapsed().as_secs_f64();
     let mut it = sims.into_iter();
     for s in &mut screens {
-        for p in &s.params {
+        for (p, &bound) in s.params.iter().zip(&s.at_bound) {
             let r = it.next().unwrap();
-            let step = if p.value + p.scale <= p.upper {
+            let step = if bound || p.value + p.scale <= p.upper {
                 1.0
             } else {
                 -1.0
@@ -506,17 +533,22 @@ fn hard_to_detect_reason(separability: &[(String, Separability)]) -> Option<Stri
         .map(|(name, s)| {
             format!(
                 "{name} ({:.0} % of its imprint absorbed by the baseline; the rest {:.2}× the noise \
-                 at its bound)",
+                 at its bound, {})",
                 100.0 * s.absorbed,
-                s.distinct_rms_at_bound.unwrap_or(0.0)
+                s.distinct_rms_at_bound.unwrap_or(0.0),
+                if s.probed_at_bound {
+                    "probed there"
+                } else {
+                    "linear estimate"
+                }
             )
         })
         .collect();
     (!hard.is_empty()).then(|| {
         format!(
             "these runs cannot show {}: even at its bounds, what the baseline's parameters \
-             cannot reproduce of each stays within the noise level (linear estimate); runs under \
-             other conditions would be needed to rule it out",
+             cannot reproduce of each stays within the noise level; runs under other conditions \
+             would be needed to rule it out",
             hard.join(", ")
         )
     })
@@ -536,7 +568,7 @@ fn round(
     criteria0: Criteria,
 ) -> Result<Round, SimError> {
     let rss0: f64 = r0.iter().map(|x| x * x).sum();
-    let (screens, probe_seconds) = probe(evaluator, model, r0)?;
+    let (screens, probe_seconds) = probe(evaluator, model, r0, false)?;
     let total_probes = screens.iter().map(|s| s.params.len()).sum::<usize>().max(1);
     // linear screen with bounds kept by dropping columns that would cross them
     let mut candidates: Vec<Candidate> = Vec::new();
@@ -584,7 +616,7 @@ fn round(
             seconds: probe_seconds * n_probe as f64 / total_probes as f64,
             baseline: linear_estimate(base_params, &base_coef),
             jacobian: (Vec::new(), Vec::new()),
-            separability: Separability::of(&s.params, &s.cols, base_cols, r0.len()),
+            separability: Separability::of(s, base_cols, r0.len()),
         });
     }
     candidates.sort_by(|a, b| b.explained().total_cmp(&a.explained()));
@@ -749,15 +781,17 @@ pub fn diagnose(
         reasons.push(statement.clone());
         // nothing to explain is not the same as nothing missing: say which candidates these
         // runs could not show (one probe per parameter)
-        let (screens, _) = probe(&evaluator, &fitted_model, &r_b)?;
+        // at the bounds: an effect's imprint need not grow in proportion to its magnitude (a
+        // hidden flow torque at its 20 mm bound: linear from 1 mm, 46 % absorbed and 1.44× the
+        // noise left; probed there, 94 % and 0.34×); a model that cannot be run that far
+        // falls back to the linear probes
+        let (screens, _) = match probe(&evaluator, &fitted_model, &r_b, true) {
+            Ok(s) => s,
+            Err(_) => probe(&evaluator, &fitted_model, &r_b, false)?,
+        };
         separability = screens
             .iter()
-            .map(|sc| {
-                (
-                    sc.name.clone(),
-                    Separability::of(&sc.params, &sc.cols, &base_cols, n),
-                )
-            })
+            .map(|sc| (sc.name.clone(), Separability::of(sc, &base_cols, n)))
             .collect();
         reasons.extend(hard_to_detect_reason(&separability));
     } else {
@@ -1055,32 +1089,53 @@ mod tests {
         }
     }
 
+    fn screen(params: Vec<Free>, cols: Vec<Vec<f64>>, at_bound: Vec<bool>) -> Screen {
+        Screen {
+            name: "x".into(),
+            params,
+            cols,
+            at_bound,
+        }
+    }
+
     #[test]
     fn separability_by_hand() {
-        // baseline column (1, 1, 0, 0); the candidate's (1, 1, 1, 1) per unit scale: the
-        // baseline reproduces (1, 1, 0, 0), half of its sum of squares; the rest (0, 0, 1, 1)
-        // at the bound, 3 scales up, has a sum of squares 2·9 = 18 over 4 entries: RMS √4.5
         // the threshold is the RMS that adds exactly the noise level's margin to χ²/n
         let t = Separability::HARD_TO_DETECT;
         assert!((t * t - (NOISE_LEVEL_CHI2 - 1.0)).abs() < 1e-15);
         let base = vec![vec![1.0, 1.0, 0.0, 0.0]];
-        let s = Separability::of(&[free(3.0)], &[vec![1.0, 1.0, 1.0, 1.0]], &base, 4);
+        // the candidate's column (1, 1, 1, 1) per unit scale: the baseline reproduces
+        // (1, 1, 0, 0), half of its sum of squares; the rest (0, 0, 1, 1) at the bound, 3
+        // scales up, has a sum of squares 2·9 = 18 over 4 entries: RMS √4.5
+        let one = |c: Vec<f64>, upper: f64| screen(vec![free(upper)], vec![c], vec![false]);
+        let s = Separability::of(&one(vec![1.0; 4], 3.0), &base, 4);
         assert!((s.absorbed - 0.5).abs() < 1e-12, "{s:?}");
         assert!((s.distinct_rms_at_bound.unwrap() - 4.5f64.sqrt()).abs() < 1e-12);
-        assert!(!s.hard_to_detect());
+        assert!(!s.hard_to_detect() && !s.probed_at_bound);
         // the same imprint a tenth as strong: RMS 0.212 at the bound, within the noise level
-        let weak = Separability::of(&[free(3.0)], &[vec![0.1; 4]], &base, 4);
+        let weak = Separability::of(&one(vec![0.1; 4], 3.0), &base, 4);
         assert!(weak.hard_to_detect(), "{weak:?}");
         // an imprint the baseline makes exactly is absorbed whole, whatever its size
-        let same = Separability::of(&[free(1e6)], &[vec![5.0, 5.0, 0.0, 0.0]], &base, 4);
+        let same = Separability::of(&one(vec![5.0, 5.0, 0.0, 0.0], 1e6), &base, 4);
         assert!(
             (same.absorbed - 1.0).abs() < 1e-12 && same.hard_to_detect(),
             "{same:?}"
         );
+        // probed at the bound: the column is the imprint there, not scaled again
+        let there = Separability::of(
+            &screen(vec![free(3.0)], vec![vec![2.0; 4]], vec![true]),
+            &base,
+            4,
+        );
+        assert!((there.distinct_rms_at_bound.unwrap() - 2f64.sqrt()).abs() < 1e-12);
+        assert!(there.probed_at_bound && !there.hard_to_detect());
         // the most separable of two parameters decides; no finite bound, no RMS at it
         let two = Separability::of(
-            &[free(f64::INFINITY), free(2.0)],
-            &[vec![1.0, 1.0, 1.0, 1.0], vec![2.0, 2.0, 0.0, 0.0]],
+            &screen(
+                vec![free(f64::INFINITY), free(2.0)],
+                vec![vec![1.0, 1.0, 1.0, 1.0], vec![2.0, 2.0, 0.0, 0.0]],
+                vec![false, false],
+            ),
             &base,
             4,
         );
