@@ -358,6 +358,24 @@ fn table_path(model: &Path, rel: &str) -> PathBuf {
 }
 
 impl Model {
+    /// Whether a rig relief cracking at `relief` (Pa) can open on this model: P is capped at
+    /// the supply's max_pressure, so L and R never reach a relief at or above it, and the run
+    /// would be of the supply's pressure under the relief's name. Err: why not, for a message
+    /// that says where the relief came from and what to change.
+    pub fn check_rig_relief(&self, relief: f64) -> Result<(), String> {
+        let p_max = self.supply.relief.cracking;
+        if relief < p_max {
+            return Ok(());
+        }
+        Err(format!(
+            "{} bar is not below the supply's max_pressure ({} bar in {}): the rig relief would \
+             never open",
+            relief / 1e5,
+            p_max / 1e5,
+            self.path.display()
+        ))
+    }
+
     /// Load a model file: units, bounds, tables and their staleness.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let raw: RawModel = read_toml(path)?;

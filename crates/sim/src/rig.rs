@@ -151,21 +151,14 @@ impl Rig {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
-        // P is capped at the supply's relief, so L and R can never reach a rig relief at or
-        // above it: the run would be of the supply's pressure under the rig relief's name
-        let p_max = model.supply.relief.cracking;
-        if let Some(k) = relief_pressures.iter().position(|&p| p >= p_max) {
-            return Err(SimError::value(
-                f,
-                &format!("relief_pressures[{k}]"),
-                format!(
-                    "{} bar is not below the supply's max_pressure ({} bar in {}): the rig relief \
-                     would never open; lower it or raise supply.max_pressure",
-                    relief_pressures[k] / 1e5,
-                    p_max / 1e5,
-                    model_path.display()
-                ),
-            ));
+        for (k, &p) in relief_pressures.iter().enumerate() {
+            model.check_rig_relief(p).map_err(|m| {
+                SimError::value(
+                    f,
+                    &format!("relief_pressures[{k}]"),
+                    format!("{m}; lower it or raise supply.max_pressure"),
+                )
+            })?;
         }
         let speeds = raw
             .speeds

@@ -83,16 +83,9 @@ pub fn run(
         ));
     }
     let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
-    // as for a rig file's relief_pressures: P is capped at the supply's relief
-    let p_max = rig.model.supply.relief.cracking;
-    if relief_pa >= p_max {
-        return Err(format!(
-            "--relief \"{relief}\" is not below the supply's max_pressure ({} bar in {}): the \
-             rig relief would never open; give a lower --relief or raise supply.max_pressure",
-            p_max / 1e5,
-            rig.model.path.display()
-        ));
-    }
+    rig.model.check_rig_relief(relief_pa).map_err(|m| {
+        format!("--relief \"{relief}\": {m}; give a lower --relief or raise supply.max_pressure")
+    })?;
     crate::common::pool(jobs, Some(PARALLEL_RUNS))?;
     let c = calibrate(&rig, relief_pa, 10).map_err(|e| e.to_string())?;
     let json = report(&c, relief_pa / 1e5);

@@ -251,29 +251,21 @@ impl Campaign {
     /// max_pressure, so L and R never reach a rig relief at or above it, and the run would be
     /// of the supply's pressure under the relief's name (as a rig file's relief_pressures).
     pub fn check_model(&self, model: &Model) -> Result<(), SimError> {
-        let p_max = model.supply.relief.cracking;
-        let too_high = |relief: f64, what: String| -> Result<(), SimError> {
-            if relief < p_max {
-                return Ok(());
-            }
-            Err(SimError::value(
-                &self.path,
-                &what,
-                format!(
-                    "relief {} bar is not below the model's supply max_pressure ({} bar in {}): \
-                     the rig relief would never open; compare with a model whose supply reaches it",
-                    relief / 1e5,
-                    p_max / 1e5,
-                    model.path.display()
-                ),
-            ))
+        let check = |relief: f64, what: String| {
+            model.check_rig_relief(relief).map_err(|m| {
+                SimError::value(
+                    &self.path,
+                    &what,
+                    format!("relief {m}; compare with a model whose supply reaches it"),
+                )
+            })
         };
         for r in &self.runs {
-            too_high(r.relief, format!("run {:?}", r.name))?;
+            check(r.relief, format!("run {:?}", r.name))?;
         }
         for sm in &self.summaries {
             for (k, row) in sm.table.rows.iter().enumerate() {
-                too_high(row.relief, format!("summary {:?} row {}", sm.name, k + 1))?;
+                check(row.relief, format!("summary {:?} row {}", sm.name, k + 1))?;
             }
         }
         Ok(())

@@ -162,7 +162,8 @@ pub struct Candidate {
 }
 
 /// How much of a candidate's imprint on these runs the baseline's free parameters can make
-/// too, from the screen's sensitivities (linear), for its most separable parameter. An effect
+/// too, for its most separable parameter: from a round's screen (linear from one typical
+/// scale) or from probes at the bounds (when there is nothing to explain). An effect
 /// whose imprint the baseline absorbs cannot be found on these runs whatever its size: a
 /// hidden flow torque on the Table 1 conditions grows with the flow as column viscous
 /// friction grows with the speed, so after the baseline fit nothing is left to explain.
@@ -171,8 +172,8 @@ pub struct Separability {
     /// Share of the imprint (sum of squares) that the baseline's parameters reproduce, 0–1.
     pub absorbed: f64,
     /// RMS of the part they cannot reproduce with the parameter at its bound, in units of the
-    /// noise (weighted residual per entry, linear extrapolation from the screen's probe);
-    /// `None` without a finite bound.
+    /// noise (weighted residual per entry; probed there, or extrapolated linearly from a probe
+    /// one typical scale in); `None` without a finite bound.
     pub distinct_rms_at_bound: Option<f64>,
     /// Whether the parameter was probed at its bound (else: linear from one typical scale,
     /// which can overstate the rest for an effect that is not linear in its magnitude).
