@@ -20,13 +20,15 @@
 //! - `ramps`: `start` angle, `blend` time, then `segments = [{ to = "-540 deg", rate =
 //!   "90 deg/s" }, { hold = "1 s" }, ...]`: constant-wheel-speed segments joined by
 //!   constant-acceleration blends of `blend` s centred on each corner (the first corner at
-//!   t = blend/2, so the wheel starts at rest).
+//!   t = blend/2, so the wheel starts at rest). A segment that would start at or after the
+//!   duration is an error; the last one may be cut by the end.
 //! - `steps`: `start` angle, `[[wheel.steps]] at = "1 s", to = "60 deg", rise = "0.2 s"`:
-//!   each a C¹ smoothstep over its rise time; steps may not overlap.
+//!   each a C¹ smoothstep over its rise time; steps may not overlap, nor start at or after
+//!   the duration.
 //! - `csv`: `file` relative to the manoeuvre, columns `time_s, sw_angle_deg`, sorted, finite,
 //!   no repeated times, first time 0, angles within ±3600° (the bound of every other angle
-//!   here, e.g. the sine's amplitude); a monotone cubic (Fritsch–Carlson) through the points,
-//!   with zero rate at both ends so the command starts and ends at rest.
+//!   here, e.g. the sine's amplitude); a monotone cubic (PCHIP, Fritsch–Butland slopes)
+//!   through the points, with zero rate at both ends so the command starts and ends at rest.
 //!
 //! All commands except `sine` are stored as cubic Hermite pieces (t, angle, rate at each
 //! knot), C¹ by construction; [`Manoeuvre::command`] returns (angle rad, rate rad/s) like
@@ -270,7 +272,13 @@ impl Manoeuvre {
                 segments,
             } => {
                 let blend = si_in(blend, Kind::Time, f, "wheel.blend", 1e-3, 10.0)?;
-                WheelCommand::Hermite(ramps(f, angle(start, "wheel.start")?, blend, segments)?)
+                WheelCommand::Hermite(ramps(
+                    f,
+                    angle(start, "wheel.start")?,
+                    blend,
+                    segments,
+                    duration,
+                )?)
             }
             RawWheel::Steps { start, steps } => WheelCommand::Hermite(step_knots(
                 f,
@@ -341,7 +349,13 @@ impl Manoeuvre {
     }
 }
 
-fn ramps(f: &Path, start: f64, blend: f64, segments: &[RawSegment]) -> Result<Vec<Knot>, SimError> {
+fn ramps(
+    f: &Path,
+    start: f64,
+    blend: f64,
+    segments: &[RawSegment],
+    duration: f64,
+) -> Result<Vec<Knot>, SimError> {
     if segments.is_empty() {
         return Err(SimError::value(
             f,
@@ -396,6 +410,18 @@ fn ramps(f: &Path, start: f64, blend: f64, segments: &[RawSegment]) -> Result<Ve
             ));
         }
         let t0 = corners.last().unwrap().0;
+        // as for steps: a segment the run never reaches is a mistake in the file, not a
+        // choice (one that starts before the end and is cut by it is run as far as it goes)
+        if t0 >= duration {
+            return Err(SimError::value(
+                f,
+                &key,
+                format!(
+                    "starts at {t0:.3} s, not before the end of the run (duration = {duration} s): \
+                     the wheel would never get there; remove the segment or lengthen the duration"
+                ),
+            ));
+        }
         corners.push((t0 + t, to));
         angle = to;
     }
@@ -580,7 +606,7 @@ pub fn csv_knots(path: &Path) -> Result<Vec<Knot>, SimError> {
     if pts.len() < 2 {
         return Err(err(hl + 1, "at least two rows are needed".into()));
     }
-    // Fritsch–Carlson slopes: harmonic mean of the neighbouring secants where they agree in
+    // Fritsch–Butland slopes (as in PCHIP): weighted harmonic mean of the neighbouring secants where they agree in
     // sign, zero at extrema and at both ends.
     let n = pts.len();
     let sec: Vec<f64> = (0..n - 1)
@@ -718,7 +744,7 @@ steps = [{ at = "1 s", to = "60 deg", rise = "0.2 s" }]
             assert!((m.command(t).0.to_degrees() - deg).abs() < 1e-12, "{t}");
         }
         assert!((m.command(2.5).0.to_degrees() - 30.0).abs() < 1e-12);
-        // Fritsch–Carlson slope at t = 1: secants 10 and 20°/s, h = 1 → 3/(1/10 + 2/20)... with
+        // Fritsch–Butland slope at t = 1: secants 10 and 20°/s, h = 1 → 3/(1/10 + 2/20)... with
         // equal steps the weighted harmonic mean is 2ab/(a + b) = 13.333°/s.
         assert!((m.command(1.0).1.to_degrees() - 40.0 / 3.0).abs() < 1e-9);
         let (fd, jump) = c1_check(&m);
@@ -793,6 +819,12 @@ steps = [{ at = "1 s", to = "60 deg", rise = "0.2 s" }]
                 // at the end of a 2 s run: the run was of the straight wheel, no message
                 "speed = \"30 km/h\"\nduration = \"2 s\"\n[wheel]\ntype = \"steps\"\nsteps = [{ at = \"2 s\", to = \"60 deg\", rise = \"0.2 s\" }]\n",
                 "wheel.steps[0].at",
+            ),
+            (
+                // the second segment would start at 0.25 + 4 = 4.25 s, the run ends at 3 s:
+                // it was cut without a word
+                "speed = \"30 km/h\"\nduration = \"3 s\"\n[wheel]\ntype = \"ramps\"\nblend = \"0.5 s\"\nsegments = [{ to = \"400 deg\", rate = \"100 deg/s\" }, { hold = \"1 s\" }]\n",
+                "wheel.segments[1]",
             ),
         ] {
             let p = write(dir.path(), "bad.toml", text);
