@@ -263,11 +263,7 @@ fn a_hidden_flow_torque_is_reported_as_one_these_runs_cannot_show() {
         println!("   reason: {r}");
     }
     assert!(diag.named.is_empty(), "{:?}", diag.named);
-    let (_, flow) = diag
-        .separability
-        .iter()
-        .find(|(name, _)| name == "flow_torque")
-        .unwrap();
+    let flow = diag.separability_of("flow_torque").unwrap();
     assert!(flow.probed_at_bound && flow.hard_to_detect(), "{flow:?}");
     assert!(
         diag.reasons
@@ -277,12 +273,7 @@ fn a_hidden_flow_torque_is_reported_as_one_these_runs_cannot_show() {
         diag.reasons
     );
     // the runs do show the effects that leave a mark of their own
-    let spring = &diag
-        .separability
-        .iter()
-        .find(|(name, _)| name == "spring_asymmetry")
-        .unwrap()
-        .1;
+    let spring = diag.separability_of("spring_asymmetry").unwrap();
     assert!(!spring.hard_to_detect(), "{spring:?}");
 }
 
@@ -355,12 +346,7 @@ fn model_against_its_own_data_has_nothing_to_explain() {
         hydrosteer_sim::effects::Effects::available().len()
     );
     // a spring asymmetry's direction-dependent step is nothing the column friction makes
-    let spring = &d
-        .separability
-        .iter()
-        .find(|(name, _)| name == "spring_asymmetry")
-        .unwrap()
-        .1;
+    let spring = d.separability_of("spring_asymmetry").unwrap();
     assert!(
         spring.absorbed < 0.05 && !spring.hard_to_detect(),
         "{spring:?}"

@@ -196,22 +196,14 @@ impl Separability {
             probed_at_bound: false,
         };
         let mut best_distinct = -1.0;
-        for ((p, c), &at_bound) in screen.params.iter().zip(&screen.cols).zip(&screen.at_bound) {
+        for ((p, c), &probe) in screen.params.iter().zip(&screen.cols).zip(&screen.probes) {
             let total: f64 = c.iter().map(|x| x * x).sum();
             if total <= 0.0 {
                 continue;
             }
             let distinct = lsq::project(c, base_cols).1.min(total);
             let share = distinct / total;
-            // scales from the probe to the bound: the linear probe went up one scale unless
-            // that crossed the upper bound
-            let room = if at_bound {
-                1.0
-            } else if p.value + p.scale <= p.upper {
-                (p.upper - p.value) / p.scale
-            } else {
-                (p.value - p.lower) / p.scale
-            };
+            let room = probe.to_bound(p);
             let rms = room
                 .is_finite()
                 .then(|| (distinct * room * room / n.max(1) as f64).sqrt());
@@ -220,7 +212,7 @@ impl Separability {
                 best = Separability {
                     absorbed: 1.0 - share,
                     distinct_rms_at_bound: rms,
-                    probed_at_bound: at_bound,
+                    probed_at_bound: probe == Probe::UpperBound,
                 };
             }
         }
@@ -302,6 +294,17 @@ pub struct Diagnosis {
     pub model: Model,
 }
 
+impl Diagnosis {
+    /// The [`Separability`] of candidate `effect` (`None` if it was not screened: already in
+    /// the model, or not in the library).
+    pub fn separability_of(&self, effect: &str) -> Option<&Separability> {
+        self.separability
+            .iter()
+            .find(|(name, _)| name == effect)
+            .map(|(_, s)| s)
+    }
+}
+
 /// Least fraction of the residual above the noise that a best candidate must remove in the
 /// search to be judged again on the model as given (see [`diagnose`]).
 const CONFIRM_AS_GIVEN: f64 = 0.25;
@@ -358,8 +361,63 @@ struct Screen {
     /// Change of the residual per typical scale (linear probes), or at the bound (probes
     /// there), per parameter.
     cols: Vec<Vec<f64>>,
-    /// Whether each column was probed at the parameter's bound.
-    at_bound: Vec<bool>,
+    /// Where each parameter was probed.
+    probes: Vec<Probe>,
+}
+
+/// Where a screen probes one candidate parameter (its value in the model is its default,
+/// the effect's "off").
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Probe {
+    /// One typical scale up (the linear screen).
+    Up,
+    /// One typical scale down: going up would cross the upper bound.
+    Down,
+    /// At the upper bound (the blind-spot probe when there is nothing to explain).
+    UpperBound,
+}
+
+impl Probe {
+    /// The probe for parameter `p`: at its upper bound if `to_bound` and it has one beyond a
+    /// typical scale, else one scale up, else one scale down.
+    fn choose(p: &Free, to_bound: bool) -> Self {
+        let up_fits = p.value + p.scale <= p.upper;
+        if to_bound && up_fits && p.upper.is_finite() {
+            Probe::UpperBound
+        } else if up_fits {
+            Probe::Up
+        } else {
+            Probe::Down
+        }
+    }
+
+    /// The probed value of `p`.
+    fn value(self, p: &Free) -> f64 {
+        match self {
+            Probe::Up => p.value + p.scale,
+            Probe::Down => p.value - p.scale,
+            Probe::UpperBound => p.upper,
+        }
+    }
+
+    /// Sign that turns the probe's change of the residual into its screen column (per scale
+    /// up, or the imprint at the bound).
+    fn sign(self) -> f64 {
+        match self {
+            Probe::Down => -1.0,
+            Probe::Up | Probe::UpperBound => 1.0,
+        }
+    }
+
+    /// Factor from the screen column to the imprint at the bound the probe went toward
+    /// (infinite without a finite bound).
+    fn to_bound(self, p: &Free) -> f64 {
+        match self {
+            Probe::UpperBound => 1.0,
+            Probe::Up => (p.upper - p.value) / p.scale,
+            Probe::Down => (p.value - p.lower) / p.scale,
+        }
+    }
 }
 
 /// The screen's linear estimate of parameters `params` (coefficients in typical scales),
@@ -485,42 +543,30 @@ fn probe(
             .into_iter()
             .filter(|p| p.key.starts_with(&format!("{name}.")))
             .collect();
-        let mut at_bound = Vec::new();
+        let mut chosen = Vec::new();
         for (j, p) in params.iter().enumerate() {
-            let up = p.value + p.scale;
-            let bound = to_bound && up <= p.upper && p.upper.is_finite();
-            let probe = if bound {
-                p.upper
-            } else if up <= p.upper {
-                up
-            } else {
-                p.value - p.scale
-            };
-            at_bound.push(bound);
+            let probe = Probe::choose(p, to_bound);
+            chosen.push(probe);
             let mut values: Vec<f64> = params.iter().map(|q| q.value).collect();
-            values[j] = probe;
+            values[j] = probe.value(p);
             probes.push(parameters::apply(&m, &params, &values).map_err(SimError::Calibration)?);
         }
         screens.push(Screen {
             name: name.to_string(),
             params,
             cols: Vec::new(),
-            at_bound,
+            probes: chosen,
         });
     }
     let sims = evaluator.residuals_many(&probes)?;
     let probe_seconds = t0.elapsed().as_secs_f64();
     let mut it = sims.into_iter();
     for s in &mut screens {
-        for (p, &bound) in s.params.iter().zip(&s.at_bound) {
+        for probe in &s.probes {
             let r = it.next().unwrap();
-            let step = if bound || p.value + p.scale <= p.upper {
-                1.0
-            } else {
-                -1.0
-            };
+            let sign = probe.sign();
             s.cols
-                .push(r.iter().zip(r0).map(|(a, b)| (a - b) / step).collect());
+                .push(r.iter().zip(r0).map(|(a, b)| (a - b) * sign).collect());
         }
     }
     Ok((screens, probe_seconds))
@@ -1090,13 +1136,37 @@ mod tests {
         }
     }
 
-    fn screen(params: Vec<Free>, cols: Vec<Vec<f64>>, at_bound: Vec<bool>) -> Screen {
+    fn screen(params: Vec<Free>, cols: Vec<Vec<f64>>, probes: Vec<Probe>) -> Screen {
         Screen {
             name: "x".into(),
             params,
             cols,
-            at_bound,
+            probes,
         }
+    }
+
+    #[test]
+    fn probes_by_hand() {
+        // room above: one scale up, or the bound when asked; none above: one scale down,
+        // and the column then points up again, its bound the lower one
+        let p = free(3.0);
+        assert_eq!(Probe::choose(&p, false), Probe::Up);
+        assert_eq!(Probe::choose(&p, true), Probe::UpperBound);
+        assert_eq!(Probe::UpperBound.value(&p), 3.0);
+        assert_eq!(Probe::Up.to_bound(&p), 3.0);
+        let top = Free {
+            value: 2.5,
+            lower: -1.5,
+            ..free(3.0)
+        };
+        for to_bound in [false, true] {
+            assert_eq!(Probe::choose(&top, to_bound), Probe::Down);
+        }
+        assert_eq!(Probe::Down.value(&top), 1.5);
+        assert_eq!(Probe::Down.sign(), -1.0);
+        assert_eq!(Probe::Down.to_bound(&top), 4.0);
+        // no finite upper bound: never probed "at" it
+        assert_eq!(Probe::choose(&free(f64::INFINITY), true), Probe::Up);
     }
 
     #[test]
@@ -1108,7 +1178,7 @@ mod tests {
         // the candidate's column (1, 1, 1, 1) per unit scale: the baseline reproduces
         // (1, 1, 0, 0), half of its sum of squares; the rest (0, 0, 1, 1) at the bound, 3
         // scales up, has a sum of squares 2·9 = 18 over 4 entries: RMS √4.5
-        let one = |c: Vec<f64>, upper: f64| screen(vec![free(upper)], vec![c], vec![false]);
+        let one = |c: Vec<f64>, upper: f64| screen(vec![free(upper)], vec![c], vec![Probe::Up]);
         let s = Separability::of(&one(vec![1.0; 4], 3.0), &base, 4);
         assert!((s.absorbed - 0.5).abs() < 1e-12, "{s:?}");
         assert!((s.distinct_rms_at_bound.unwrap() - 4.5f64.sqrt()).abs() < 1e-12);
@@ -1124,7 +1194,7 @@ mod tests {
         );
         // probed at the bound: the column is the imprint there, not scaled again
         let there = Separability::of(
-            &screen(vec![free(3.0)], vec![vec![2.0; 4]], vec![true]),
+            &screen(vec![free(3.0)], vec![vec![2.0; 4]], vec![Probe::UpperBound]),
             &base,
             4,
         );
@@ -1135,7 +1205,7 @@ mod tests {
             &screen(
                 vec![free(f64::INFINITY), free(2.0)],
                 vec![vec![1.0, 1.0, 1.0, 1.0], vec![2.0, 2.0, 0.0, 0.0]],
-                vec![false, false],
+                vec![Probe::Up, Probe::Up],
             ),
             &base,
             4,
