@@ -61,6 +61,15 @@ fn design(path: &Path, tractor: &Path) -> Result<Design, String> {
             geometry: None,
         })
     } else if doc.contains_key("spool") && doc.contains_key("sleeve") {
+        if !tractor.is_file() {
+            return Err(format!(
+                "{}: a reference-valve parameter file runs on the tractor of --tractor, and {} \
+                 is not a file (the default is relative to the repository's root); give \
+                 --tractor <tractor file>",
+                path.display(),
+                tractor.display()
+            ));
+        }
         Ok(Design {
             tractor: tractor.to_path_buf(),
             geometry: Some(path.to_path_buf()),

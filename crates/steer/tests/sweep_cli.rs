@@ -166,16 +166,25 @@ fn compare_a_tractor_with_a_geometry() {
             .replace("angle_max = \"-5.093 deg\"", "angle_max = \"-5.593 deg\""),
     )
     .unwrap();
+    // `--out` relative to the working folder, as a user types it: the generated table lands
+    // in the default cache under it and the run, in a folder of its own, must still find it
+    // (it looked for out/cache/… under its own folder until 2026-12-23)
     let out = tmp.path().join("cmp");
-    let text = ok(&steer(&[
-        "compare-designs",
-        "sim/models/tractor.toml",
-        params.to_str().unwrap(),
-        "--manoeuvre",
-        man.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]));
+    let text = ok(&Command::new(env!("CARGO_BIN_EXE_steer"))
+        .args([
+            "compare-designs",
+            r.join("sim/models/tractor.toml").to_str().unwrap(),
+            "valve_b.toml",
+            "--manoeuvre",
+            "short.toml",
+            "--tractor",
+            r.join("sim/models/tractor.toml").to_str().unwrap(),
+            "--out",
+            "cmp",
+        ])
+        .current_dir(tmp.path())
+        .output()
+        .expect("steer runs"));
     for f in [
         "loops_short.svg",
         "metric_deltas.csv",
@@ -217,4 +226,25 @@ fn compare_a_tractor_with_a_geometry() {
         out.to_str().unwrap(),
     ]);
     assert!(!bad.status.success());
+    // a geometry design without --tractor, away from the repository: the default tractor is
+    // not there, and the message says which option to give
+    let no_tractor = Command::new(env!("CARGO_BIN_EXE_steer"))
+        .args([
+            "compare-designs",
+            r.join("sim/models/tractor.toml").to_str().unwrap(),
+            "valve_b.toml",
+            "--manoeuvre",
+            "short.toml",
+            "--out",
+            "cmp2",
+        ])
+        .current_dir(tmp.path())
+        .output()
+        .expect("steer runs");
+    let e = String::from_utf8_lossy(&no_tractor.stderr);
+    assert!(
+        !no_tractor.status.success() && e.contains("valve_b.toml") && e.contains("--tractor"),
+        "{e}"
+    );
+    assert!(!tmp.path().join("cmp2").exists());
 }

@@ -240,7 +240,10 @@ impl Base {
                 .map_err(|e| SimError::value(gp, "(file)", e.to_string()))?;
             let (step, range) = super::geometry_variant::sweep_of(&str_at(&model, "valve.table")?);
             let t = super::geometry_variant::cached_table(&text, gp, step, range, cache)?;
-            set_str(&mut model, "valve.table", &t.to_string_lossy());
+            // absolute like every other table path here: the model file is read from the
+            // run's own folder, where a relative cache path (`--cache out/cache`) would not
+            // resolve
+            set_str(&mut model, "valve.table", &absolute(&t).to_string_lossy());
         }
         if !table_changes.is_empty() {
             let src = str_at(&model, "valve.table")?;
