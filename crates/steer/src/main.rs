@@ -50,7 +50,8 @@ enum Command {
     Calibrate {
         /// Rig run file whose model and speeds are used.
         run: PathBuf,
-        /// Output folder (calibrated model, report).
+        /// Output folder (calibration.json: the fitted friction and the fit per speed; the model
+        /// file changes only with --update-model).
         #[arg(long)]
         out: PathBuf,
         /// Relief pressure assumed for Table 2, 1 to 400 bar like a rig file's.
