@@ -293,3 +293,62 @@ fn a_relief_the_models_supply_cannot_reach_is_an_error_before_any_run() {
         "refused before any run"
     );
 }
+
+/// A summary's uncertainty may be a share of each mean ("% of reading"): each row is then
+/// weighted by its own torque; a share beyond 50 % or of a zero mean is an error.
+#[test]
+fn a_relative_torque_uncertainty_weights_each_row_by_its_mean() {
+    use hydrosteer_sim::measurement::campaign::TorqueUncertainty;
+    use hydrosteer_sim::measurement::residuals::Evaluator;
+    let dir = tempfile::tempdir().unwrap();
+    let rig = common::repo().join("sim/campaigns/short_rig.toml");
+    let table = |rows: &str| {
+        std::fs::write(
+            dir.path().join("t.csv"),
+            format!("speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n{rows}"),
+        )
+        .unwrap();
+    };
+    let load = |uncertainty: &str| {
+        let c = dir.path().join("c.toml");
+        std::fs::write(
+            &c,
+            format!(
+                "rig = {:?}\n[[summary]]\ntable = \"t.csv\"\ntorque_uncertainty = {uncertainty:?}\n",
+                rig.to_string_lossy()
+            ),
+        )
+        .unwrap();
+        Campaign::load(&c)
+    };
+    table("10,100,1.5,0.75\n");
+    let c = load("2 %").unwrap();
+    assert_eq!(
+        c.summaries[0].torque_uncertainty,
+        TorqueUncertainty::Relative(0.02)
+    );
+    let ev = Evaluator::new(&c, None, 300);
+    // 2 % of 1.5 and of 0.75 N·m, in the residual's order (clockwise first, signed)
+    let sigmas: Vec<(f64, f64)> = ev.labels.iter().map(|l| (l.measured, l.sigma)).collect();
+    assert_eq!(sigmas.len(), 2);
+    for ((measured, sigma), expected) in sigmas.iter().zip([0.03, 0.015]) {
+        assert!((sigma - expected).abs() < 1e-15, "{measured}: σ {sigma}");
+    }
+    assert_eq!(
+        load("0.02 N·m").unwrap().summaries[0].torque_uncertainty,
+        TorqueUncertainty::Absolute(0.02)
+    );
+    let e = load("60 %").unwrap_err().to_string();
+    assert!(
+        e.contains("summary[0].torque_uncertainty") && e.contains("out of bounds"),
+        "{e}"
+    );
+    table("10,100,1.5,0\n");
+    let e = load("1 %").unwrap_err().to_string();
+    assert!(
+        e.contains("summary[0].torque_uncertainty") && e.contains("line 2") && e.contains("N·m"),
+        "{e}"
+    );
+    // the same row with an absolute uncertainty is fine
+    assert!(load("0.01 N·m").is_ok());
+}

@@ -17,7 +17,7 @@
 //! held_out = false               # optional: kept out of fits, used to check them
 //! [[summary]]                    # a summary table (paper Table 2 style)
 //! table = "table2.csv"
-//! torque_uncertainty = "0.01 N·m"  # 1 σ of each mean torque
+//! torque_uncertainty = "0.01 N·m"  # 1 σ of each mean torque, or a share of each: "1 %"
 //! ```
 
 use std::collections::BTreeMap;
@@ -88,6 +88,44 @@ pub struct Run {
     pub held_out: bool,
 }
 
+/// The stated 1 σ of a summary table's mean torques: the same for every row, or a share of
+/// each row's torque (a transducer's "% of reading"; it weights the rows as a relative
+/// criterion judges them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TorqueUncertainty {
+    /// The same for every mean (N·m).
+    Absolute(f64),
+    /// A share of each mean's magnitude (–).
+    Relative(f64),
+}
+
+impl TorqueUncertainty {
+    /// 1 σ of a mean torque `measured` (N·m).
+    pub fn sigma(self, measured: f64) -> f64 {
+        match self {
+            TorqueUncertainty::Absolute(s) => s,
+            TorqueUncertainty::Relative(r) => r * measured.abs(),
+        }
+    }
+
+    /// Read from the campaign's `key`: a torque, or a percentage of each mean.
+    fn read(q: &Quantity, file: &Path, key: &str) -> Result<Self, SimError> {
+        match q {
+            Quantity::Text(t) if t.trim_end().ends_with('%') => Ok(TorqueUncertainty::Relative(
+                si_in(q, Kind::Ratio, file, key, 1e-4, 0.5)?,
+            )),
+            _ => Ok(TorqueUncertainty::Absolute(si_in(
+                q,
+                Kind::Torque,
+                file,
+                key,
+                1e-6,
+                10.0,
+            )?)),
+        }
+    }
+}
+
 /// One summary table with its setup.
 #[derive(Debug, Clone)]
 pub struct Summary {
@@ -95,8 +133,8 @@ pub struct Summary {
     pub name: String,
     /// The rows.
     pub table: SummaryTable,
-    /// 1 σ of each mean torque (N·m).
-    pub torque_uncertainty: f64,
+    /// 1 σ of each mean torque.
+    pub torque_uncertainty: TorqueUncertainty,
     /// Pump flow (m³/s), if stated.
     pub supply_flow: Option<f64>,
     /// Kept out of fits.
@@ -389,19 +427,40 @@ impl Campaign {
                 missing_policy(&s.missing, f, &key("missing"))?.unwrap_or(default_missing);
             let table = summary_table::read(&dir.join(&s.table), missing)?;
             check_rows_on_rig(&table, &rig)?;
+            let torque_uncertainty = match &s.torque_uncertainty {
+                Some(q) => TorqueUncertainty::read(q, f, &key("torque_uncertainty"))?,
+                None => {
+                    return Err(SimError::value(
+                        f,
+                        &key("torque_uncertainty"),
+                        "missing: state the 1 σ uncertainty of each mean torque, e.g. \"0.01 N·m\", or a share of each, e.g. \"1 %\" (it weights the rows and sets the noise level)",
+                    ));
+                }
+            };
+            if let TorqueUncertainty::Relative(r) = torque_uncertainty {
+                // a share of a zero mean is no uncertainty: its row would weigh infinitely
+                if let Some(row) = table
+                    .rows
+                    .iter()
+                    .find(|row| row.torque_cw == 0.0 || row.torque_ccw == 0.0)
+                {
+                    return Err(SimError::value(
+                        f,
+                        &key("torque_uncertainty"),
+                        format!(
+                            "{:.2} % of each mean, but {} line {} has a mean torque of 0 N·m, \
+                             whose uncertainty would be 0; state it in N·m instead",
+                            100.0 * r,
+                            table.path.display(),
+                            row.line
+                        ),
+                    ));
+                }
+            }
             summaries.push(Summary {
                 name,
                 table,
-                torque_uncertainty: match &s.torque_uncertainty {
-                    Some(q) => si_in(q, Kind::Torque, f, &key("torque_uncertainty"), 1e-6, 10.0)?,
-                    None => {
-                        return Err(SimError::value(
-                            f,
-                            &key("torque_uncertainty"),
-                            "missing: state the 1 σ uncertainty of each mean torque, e.g. \"0.01 N·m\" (it weights the rows and sets the noise level)",
-                        ));
-                    }
-                },
+                torque_uncertainty,
                 supply_flow: flow(&s.supply_flow, key("supply_flow"))?,
                 held_out: s.held_out.unwrap_or(false),
             });

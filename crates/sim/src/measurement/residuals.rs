@@ -187,7 +187,7 @@ impl<'a> Evaluator<'a> {
                         speed_rpm: rpm_label(row.speed),
                         relief_bar: row.relief / 1e5,
                         measured,
-                        sigma: summary.torque_uncertainty,
+                        sigma: summary.torque_uncertainty.sigma(measured),
                     });
                 }
             }
