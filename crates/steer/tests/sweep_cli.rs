@@ -9,9 +9,14 @@ fn repo() -> PathBuf {
 }
 
 fn steer(args: &[&str]) -> Output {
+    steer_in(&repo(), args)
+}
+
+/// `steer` run from the working folder `dir`.
+fn steer_in(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_steer"))
         .args(args)
-        .current_dir(repo())
+        .current_dir(dir)
         .output()
         .expect("steer runs")
 }
@@ -170,21 +175,20 @@ fn compare_a_tractor_with_a_geometry() {
     // in the default cache under it and the run, in a folder of its own, must still find it
     // (it looked for out/cache/… under its own folder until 2026-12-23)
     let out = tmp.path().join("cmp");
-    let text = ok(&Command::new(env!("CARGO_BIN_EXE_steer"))
-        .args([
+    let tractor = r.join("sim/models/tractor.toml");
+    let tractor = tractor.to_str().unwrap();
+    let compare_b = |extra: &[&str]| {
+        let mut args = vec![
             "compare-designs",
-            r.join("sim/models/tractor.toml").to_str().unwrap(),
+            tractor,
             "valve_b.toml",
             "--manoeuvre",
             "short.toml",
-            "--tractor",
-            r.join("sim/models/tractor.toml").to_str().unwrap(),
-            "--out",
-            "cmp",
-        ])
-        .current_dir(tmp.path())
-        .output()
-        .expect("steer runs"));
+        ];
+        args.extend_from_slice(extra);
+        steer_in(tmp.path(), &args)
+    };
+    let text = ok(&compare_b(&["--tractor", tractor, "--out", "cmp"]));
     for f in [
         "loops_short.svg",
         "metric_deltas.csv",
@@ -228,19 +232,7 @@ fn compare_a_tractor_with_a_geometry() {
     assert!(!bad.status.success());
     // a geometry design without --tractor, away from the repository: the default tractor is
     // not there, and the message says which option to give
-    let no_tractor = Command::new(env!("CARGO_BIN_EXE_steer"))
-        .args([
-            "compare-designs",
-            r.join("sim/models/tractor.toml").to_str().unwrap(),
-            "valve_b.toml",
-            "--manoeuvre",
-            "short.toml",
-            "--out",
-            "cmp2",
-        ])
-        .current_dir(tmp.path())
-        .output()
-        .expect("steer runs");
+    let no_tractor = compare_b(&["--out", "cmp2"]);
     let e = String::from_utf8_lossy(&no_tractor.stderr);
     assert!(
         !no_tractor.status.success() && e.contains("valve_b.toml") && e.contains("--tractor"),
