@@ -3,6 +3,7 @@
 //! and failures reported with time and state.
 
 use std::cell::{Cell, RefCell};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use diffsol::{
     Bdf, NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector,
@@ -49,6 +50,16 @@ pub struct SolverStats {
     pub factorisations: usize,
     /// Rejected steps (error test failures).
     pub error_test_failures: usize,
+}
+
+/// Integrations finished in this process, successful or not (see [`integrations_finished`]).
+static INTEGRATIONS_FINISHED: AtomicU64 = AtomicU64::new(0);
+
+/// How many integrations (runs of a model: rig cases, measured runs, manoeuvres) have finished
+/// in this process so far. A command that cannot know how many a diagnosis or fit will need
+/// shows this as its progress: the count rises while the work goes on.
+pub fn integrations_finished() -> u64 {
+    INTEGRATIONS_FINISHED.load(Ordering::Relaxed)
 }
 
 /// An ODE problem for [`integrate`]: f, J·v, the initial state and per-state scales.
@@ -103,6 +114,18 @@ pub trait OdeProblem {
 /// Integrate from `x0` at t = 0 to the last of `stops`, stopping exactly at each stop (where
 /// the input has a kink), and return the state at each of `samples` (sorted, within range).
 pub fn integrate<P: OdeProblem>(
+    problem: &P,
+    x0: &[f64],
+    stops: &[f64],
+    samples: &[f64],
+    settings: &SolverSettings,
+) -> Result<(Vec<Vec<f64>>, SolverStats), SimError> {
+    let result = integrate_counted(problem, x0, stops, samples, settings);
+    INTEGRATIONS_FINISHED.fetch_add(1, Ordering::Relaxed);
+    result
+}
+
+fn integrate_counted<P: OdeProblem>(
     problem: &P,
     x0: &[f64],
     stops: &[f64],

@@ -10,7 +10,7 @@ use hydrosteer_sim::model::Model;
 use hydrosteer_sim::profile::Profile;
 use hydrosteer_sim::reference_solver::integrate_radau5;
 use hydrosteer_sim::rig::{Case, run_system};
-use hydrosteer_sim::solver::{SolverSettings, integrate};
+use hydrosteer_sim::solver::{SolverSettings, integrate, integrations_finished};
 use hydrosteer_sim::system::{System, idx};
 
 const RPM: f64 = TAU / 60.0;
@@ -40,6 +40,39 @@ fn volume_balance_within_a_tenth_of_a_percent() {
             r.balance_error_throughput
         );
     }
+}
+
+/// The progress the commands show for a diagnosis or a fit is this count: every integration
+/// adds one when it ends, also one that fails (other tests run in this process at the same
+/// time, so the count may rise by more).
+#[test]
+fn every_integration_is_counted_when_it_ends_also_a_failed_one() {
+    let (_, rig, _d) = common::rigs().remove(0);
+    let sys = System::new(
+        rig.model.clone(),
+        rig.system(
+            &rig.model,
+            Case {
+                relief: 100e5,
+                speed: RPM,
+            },
+        )
+        .unwrap()
+        .load,
+        Profile::still(2.0),
+    )
+    .unwrap();
+    let x0 = sys.initial_state();
+    let before = integrations_finished();
+    integrate(&sys, &x0, &[2.0], &[2.0], &rig.solver).unwrap();
+    let after_one = integrations_finished();
+    assert!(after_one > before, "{before} -> {after_one}");
+    let starved = SolverSettings {
+        max_steps: 1,
+        ..rig.solver
+    };
+    assert!(integrate(&sys, &x0, &[2.0], &[2.0], &starved).is_err());
+    assert!(integrations_finished() > after_one);
 }
 
 #[test]

@@ -87,7 +87,8 @@ pub fn run(
         format!("--relief \"{relief}\": {m}; give a lower --relief or raise supply.max_pressure")
     })?;
     crate::common::pool(jobs, Some(PARALLEL_RUNS))?;
-    let c = calibrate(&rig, relief_pa, 10).map_err(|e| e.to_string())?;
+    let c = crate::progress::counting_runs("calibrate", || calibrate(&rig, relief_pa, 10))
+        .map_err(|e| e.to_string())?;
     let json = report(&c, relief_pa / 1e5);
     for (rpm, m, s) in &c.fit {
         note!(

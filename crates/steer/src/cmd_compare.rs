@@ -61,7 +61,8 @@ pub fn campaign_json(
 pub fn run(args: Args) -> Result<(), String> {
     let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
     let model = Model::load(&args.model).map_err(|e| e.to_string())?;
-    let c = compare(&campaign, &model).map_err(|e| e.to_string())?;
+    let c = crate::progress::counting_runs("compare", || compare(&campaign, &model))
+        .map_err(|e| e.to_string())?;
     let (_, sums) = names(&campaign);
     let series: [(&str, &[f64]); 1] = [("model", &c.simulated)];
     write_run_outputs(&args.out, &campaign, &c.evaluator.labels, &series)?;

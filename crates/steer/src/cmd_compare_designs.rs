@@ -118,6 +118,7 @@ pub fn run(args: Args) -> Result<(), String> {
     let jobs: Vec<(usize, &PathBuf)> = (0..2)
         .flat_map(|k| args.manoeuvre.iter().map(move |m| (k, m)))
         .collect();
+    let bar = crate::progress::Bar::new(jobs.len(), "runs");
     let results: Vec<Result<Outcome, String>> = jobs
         .par_iter()
         .with_max_len(1)
@@ -128,10 +129,13 @@ pub fn run(args: Args) -> Result<(), String> {
             base.generate_geometry = d.geometry.is_some();
             let mut v = baseline.clone();
             v.name = format!("{} on {}", ["A", "B"][*k], stem(m));
-            run_one(&base, &v, &cache, &simulate_tractor)
-                .map_err(|e| format!("design {} on {}: {e}", ["A", "B"][*k], m.display()))
+            let r = run_one(&base, &v, &cache, &simulate_tractor)
+                .map_err(|e| format!("design {} on {}: {e}", ["A", "B"][*k], m.display()));
+            bar.done(v.name);
+            r
         })
         .collect();
+    bar.clear();
     let mut outcomes = Vec::new();
     for r in results {
         outcomes.push(r?);

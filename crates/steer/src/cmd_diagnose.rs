@@ -57,7 +57,8 @@ pub fn run(args: Args) -> Result<(), String> {
                 .map_err(|e| format!("--search-orbit: {e}, or \"as-model\""))?,
         ),
     };
-    let d = diagnose(&campaign, &model, opts).map_err(|e| e.to_string())?;
+    let d = crate::progress::counting_runs("diagnose", || diagnose(&campaign, &model, opts))
+        .map_err(|e| e.to_string())?;
     let mut csv = String::from(
         "round,included,rank,effect,explained_screen,explained_refit,chi2_per_n_after,delta_bic,absorbed_by_baseline,distinct_rms_at_bound_noise_units,model_evaluations,seconds,signature,expected_signature\n",
     );

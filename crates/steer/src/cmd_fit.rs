@@ -120,7 +120,8 @@ pub fn run(args: Args) -> Result<(), String> {
         max_points: args.max_points,
         ..FitOptions::default()
     };
-    let f = fit(&campaign, &model, &args.with, opts).map_err(|e| e.to_string())?;
+    let f = crate::progress::counting_runs("fit", || fit(&campaign, &model, &args.with, opts))
+        .map_err(|e| e.to_string())?;
     let (runs, sums) = names(&campaign);
     let before = error_table(&f.labels, &f.before, &runs, &sums);
     let after = error_table(&f.labels, &f.after, &runs, &sums);

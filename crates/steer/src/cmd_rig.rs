@@ -10,7 +10,6 @@ use hydrosteer_sim::model::NODES;
 use hydrosteer_sim::output::write_text_atomic;
 use hydrosteer_sim::rig::{Case, Rig, RunResult};
 use hydrosteer_sim::system::idx;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 const RPM: f64 = 60.0 / std::f64::consts::TAU;
@@ -66,11 +65,7 @@ fn check_names_distinct(run_file: &Path, cases: &[Case]) -> Result<(), String> {
 /// Run all cases of `rig` in parallel with a progress bar.
 pub fn run_matrix(rig: &Rig) -> Result<Vec<(RunResult, f64)>, String> {
     let cases = rig.cases();
-    let bar = ProgressBar::new(cases.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
-            .map_err(|e| e.to_string())?,
-    );
+    let bar = crate::progress::Bar::new(cases.len(), "runs");
     let results: Vec<Result<(RunResult, f64), String>> = cases
         .par_iter()
         .map(|&case| {
@@ -82,11 +77,15 @@ pub fn run_matrix(rig: &Rig) -> Result<Vec<(RunResult, f64)>, String> {
                     fmt_num(case.speed * RPM)
                 )
             });
-            bar.inc(1);
+            bar.done(format!(
+                "{} bar, {} rpm",
+                fmt_num(case.relief / 1e5),
+                fmt_num(case.speed * RPM)
+            ));
             r.map(|r| (r, t0.elapsed().as_secs_f64()))
         })
         .collect();
-    bar.finish_and_clear();
+    bar.clear();
     results.into_iter().collect()
 }
 

@@ -106,7 +106,9 @@ pub fn run(args: Args) -> Result<(), String> {
     if let Some(kind) = orbit_model {
         model.set_orbit_model(kind);
     }
-    let result = run_manoeuvre(&model, &tractor, &manoeuvre).map_err(|e| {
+    let label = format!("{} on the tractor", args.input.display());
+    let result = crate::progress::ticking(&label, || run_manoeuvre(&model, &tractor, &manoeuvre))
+        .map_err(|e| {
         format!(
             "{} on {} with {}: {e}",
             args.input.display(),

@@ -12,7 +12,6 @@ use hydrosteer_sim::study::runner::run_variants;
 use hydrosteer_sim::study::shard::{Shard, merge, write_shard};
 use hydrosteer_sim::study::simulate::simulate_tractor;
 use hydrosteer_sim::study::sweep_file::SweepFile;
-use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `steer sweep`.
 #[derive(clap::Args)]
@@ -101,21 +100,16 @@ pub fn run(args: Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let owned = shard.select(&sweep.variants());
     let cache = args.cache.clone().unwrap_or_else(|| args.out.join("cache"));
-    let bar = ProgressBar::new(owned.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} variants, {elapsed} {msg}")
-            .map_err(|e| e.to_string())?,
-    );
+    let bar = crate::progress::Bar::new(owned.len(), "variants");
     let t0 = Instant::now();
     let results = run_variants(&base, &owned, &cache, &simulate_tractor, &|v, r| {
-        bar.set_message(match r {
+        bar.done(match r {
             Ok(o) if o.cached => format!("{} cached", v.id),
             Ok(_) => format!("{} run", v.id),
             Err(_) => format!("{} FAILED", v.id),
         });
-        bar.inc(1);
     });
-    bar.finish();
+    bar.clear();
     let mut records = Vec::new();
     let mut failures: Vec<Failure> = Vec::new();
     let mut cached = 0;

@@ -16,6 +16,7 @@ mod cmd_fit;
 mod cmd_rig;
 mod cmd_run;
 mod cmd_sweep;
+mod progress;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
