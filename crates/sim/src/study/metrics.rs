@@ -156,8 +156,28 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 impl StudyMetrics {
-    /// From time (s), wheel angle (deg) and wheel torque (N·m).
-    pub fn from_series(time: &[f64], angle_deg: &[f64], torque: &[f64]) -> Self {
+    /// Of a study run: its series from the time its summary's loop metrics start at
+    /// (`loop_metrics_from_s`: a start-up transient left out, as `steer run` leaves it out).
+    pub fn of_run(series: &super::record::LoopSeries, summary: &serde_json::Value) -> Self {
+        let from_s = summary["loop_metrics_from_s"].as_f64().unwrap_or(0.0);
+        Self::from_series(
+            &series.time_s,
+            &series.sw_angle_deg,
+            &series.sw_torque_nm,
+            from_s,
+        )
+    }
+
+    /// From time (s), wheel angle (deg) and wheel torque (N·m), the samples before `from_s`
+    /// (s) left out. Without that, a start-up spike would enter the first branch: its "fall
+    /// from the peak" and the peak the symmetry error is a fraction of.
+    pub fn from_series(time: &[f64], angle_deg: &[f64], torque: &[f64], from_s: f64) -> Self {
+        let skip = time.partition_point(|t| *t < from_s);
+        let (time, angle_deg, torque) = (
+            &time[skip..],
+            &angle_deg[skip.min(angle_deg.len())..],
+            &torque[skip.min(torque.len())..],
+        );
         let rad: Vec<f64> = angle_deg.iter().map(|a| a.to_radians()).collect();
         let m = loop_metrics(time, &rad, torque, HYSTERESIS, WINDOW);
         let n = rad.len().min(torque.len());
@@ -277,7 +297,7 @@ mod tests {
             .iter()
             .map(|t| a * (om * t).sin() + b * (om * t).cos())
             .collect();
-        let m = StudyMetrics::from_series(&t, &th, &tq);
+        let m = StudyMetrics::from_series(&t, &th, &tq, 0.0);
         let r = (a * a + b * b).sqrt();
         assert!((m.peak_torque_Nm - r).abs() < 1e-6);
         assert!((m.loop_area_J_per_cycle - PI * amp.to_radians() * b).abs() < 1e-5);
@@ -312,5 +332,25 @@ mod tests {
             m.sign_change_width_deg
         );
         assert_eq!(m.columns().len(), 13);
+        // A start-up spike of 5 N·m within the first 0.05 s (the PID catching a sine that
+        // starts at full speed): counted from 0 it enters the first branch's fall from the
+        // peak and the peak the symmetry error is a fraction of; from 0.1 s it is left out
+        // and every metric is the clean loop's again.
+        let mut kicked = tq.clone();
+        for (k, t) in t.iter().enumerate().take_while(|(_, t)| **t < 0.05) {
+            kicked[k] += 5.0 * (1.0 - t / 0.05);
+        }
+        let polluted = StudyMetrics::from_series(&t, &th, &kicked, 0.0);
+        assert!(
+            polluted.fall_from_peak_Nm > m.fall_from_peak_Nm + 0.5,
+            "{polluted:?}"
+        );
+        let clean = StudyMetrics::from_series(&t, &th, &kicked, 0.1);
+        for ((name, a), (_, b)) in clean.columns().iter().zip(m.columns()) {
+            assert!(
+                (a - b).abs() <= 1e-3 * b.abs().max(1e-3),
+                "{name}: {a} against {b}"
+            );
+        }
     }
 }

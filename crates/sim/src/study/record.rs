@@ -165,8 +165,7 @@ impl RunRecord {
         }
         // The metrics follow from the series: recomputed, so a record read back has exactly
         // the metrics of a fresh run whatever the JSON float formatting.
-        let s = &r.series;
-        r.metrics = StudyMetrics::from_series(&s.time_s, &s.sw_angle_deg, &s.sw_torque_nm);
+        r.metrics = StudyMetrics::of_run(&r.series, &r.summary);
         Ok(r)
     }
 }

@@ -87,7 +87,7 @@ pub fn run_one(
         name: variant.name.clone(),
         labels: variant.labels.clone(),
         key: m.key.clone(),
-        metrics: StudyMetrics::from_series(&s.time_s, &s.sw_angle_deg, &s.sw_torque_nm),
+        metrics: StudyMetrics::of_run(s, &out.summary),
         summary: out.summary,
         series: out.series,
     };

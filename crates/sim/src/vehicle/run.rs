@@ -209,6 +209,11 @@ pub struct RunSummary {
     pub reversals: Vec<ReversalSummary>,
     /// Point-symmetry error of the last rising and falling branches (fraction of peak |T|).
     pub symmetry_error: Option<f64>,
+    /// Start of the window the loop metrics above are taken over (s): the start-up transient
+    /// of a command that moves at t = 0 is left out (0 otherwise).
+    pub loop_metrics_from_s: f64,
+    /// How each orbit set was modelled (set name, "chambers" or "mean-value").
+    pub orbit_models: Vec<(String, String)>,
     /// Peak |torque| / baseline peak, if a baseline was given to [`write_outputs`].
     pub normalised_peak: Option<f64>,
     /// Largest |wheel angle| of the left and right wheels (deg).
@@ -336,6 +341,12 @@ pub fn run_manoeuvre_with(
             })
             .collect(),
         symmetry_error: metrics.symmetry_error,
+        loop_metrics_from_s: times[skip],
+        orbit_models: model
+            .orbits
+            .iter()
+            .map(|o| (o.name.clone(), o.model.name().to_string()))
+            .collect(),
         normalised_peak: None,
         max_wheel_angle_deg: [max_abs("wheel_left_deg"), max_abs("wheel_right_deg")],
         max_lateral_accel_m_s2: max_abs("lateral_accel_m_s2"),
