@@ -331,6 +331,17 @@ fn report_files_and_plots_from_synthetic_runs() {
         "{summary}"
     );
     assert!(summary.contains("FAILED"));
+    // for people: a count that agrees with itself, numbers to four decimals at most
+    assert!(summary.contains("variants run, 1 failed"), "{summary}");
+    for word in summary.split_whitespace() {
+        if let Some((_, decimals)) = word.split_once('.') {
+            let digits = decimals.chars().take_while(char::is_ascii_digit).count();
+            assert!(
+                digits <= 4 || word.parse::<f64>().is_err(),
+                "{word} in {summary}"
+            );
+        }
+    }
     // A wider neutral ramp: a less steep torque change where the torque crosses zero.
     let slope = |i: usize| rs[i].metrics.sign_change_slope_Nm_per_deg;
     assert!(

@@ -66,6 +66,18 @@ fn num(x: f64) -> String {
     }
 }
 
+/// A number for people to read: whole numbers as such, others to four decimals (the CSV
+/// keeps every digit).
+fn readable(x: f64) -> String {
+    if !x.is_finite() {
+        "n/a".into()
+    } else if x == x.round() && x.abs() < 1e15 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
 /// The text of `metrics.csv`.
 pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
     let mut params: Vec<String> = Vec::new();
@@ -147,8 +159,9 @@ pub fn summary_text(title: &str, records: &[RunRecord], failures: &[Failure]) ->
     let _ = writeln!(s, "{title}");
     let _ = writeln!(
         s,
-        "{} variants run, {} failed\n",
+        "{} variant{} run, {} failed\n",
         records.len(),
+        if records.len() == 1 { "" } else { "s" },
         failures.len()
     );
     let Some(base) = records.iter().find(|r| r.id == "v000") else {
@@ -157,7 +170,7 @@ pub fn summary_text(title: &str, records: &[RunRecord], failures: &[Failure]) ->
     };
     let _ = writeln!(s, "baseline (v000):");
     for (n, v) in base.metrics.columns() {
-        let _ = writeln!(s, "  {n:<30} {}", num(v));
+        let _ = writeln!(s, "  {n:<30} {}", readable(v));
     }
     let _ = writeln!(s, "\nchange against the baseline:");
     let shown = [
@@ -178,7 +191,7 @@ pub fn summary_text(title: &str, records: &[RunRecord], failures: &[Failure]) ->
                 continue;
             }
             let b = bm.iter().find(|(m, _)| *m == n).map_or(f64::NAN, |x| x.1);
-            let _ = writeln!(s, "    {n:<30} {:>12} ({})", num(v), percent(v, b));
+            let _ = writeln!(s, "    {n:<30} {:>12} ({})", readable(v), percent(v, b));
         }
     }
     for (id, name, e) in failures {
@@ -238,7 +251,17 @@ pub fn write_report(
     write_text_atomic(&p, &summary_text(title, records, failures))?;
     written.push(p);
     if !records.is_empty() {
-        let chart = loops_chart(title, records);
+        // a picture of the baseline alone must not pass for the whole sweep
+        let title = if failures.is_empty() {
+            title.to_string()
+        } else {
+            format!(
+                "{title} ({} of {} variants failed: see summary.txt)",
+                failures.len(),
+                records.len() + failures.len()
+            )
+        };
+        let chart = loops_chart(&title, records);
         for ext in ["svg", "png"] {
             let p = out.join(format!("loops.{ext}"));
             hydrosteer_plot::write_chart(&p, &chart).map_err(|e| SimError::Output {
