@@ -49,6 +49,7 @@ use std::time::Instant;
 use crate::effects::Effects;
 use crate::error::SimError;
 use crate::measurement::campaign::Campaign;
+use crate::measurement::channel::Channel;
 use crate::measurement::fit::{Criteria, Family, FitOptions, Fitted, uncertainties};
 use crate::measurement::lsq;
 use crate::measurement::parameters::{self, Free};
@@ -316,18 +317,27 @@ fn chi2(r: &[f64]) -> f64 {
     r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64
 }
 
-/// Signature of a correction d (weighted units) in the data: mean by direction and its
-/// largest phase.
+/// Signature of a correction d (weighted units) in the data: the mean change of the torque's
+/// magnitude by direction (the torque is signed, clockwise negative, so a correction that
+/// makes clockwise steering heavier is negative there; in magnitudes a direction-dependent
+/// effect reads as + one way and − the other), and where it acts most.
 fn signature(labels: &[Label], d: &[f64]) -> String {
     let mut by_dir: BTreeMap<&str, (f64, usize)> = BTreeMap::new();
     let mut by_phase: BTreeMap<&str, f64> = BTreeMap::new();
     let mut by_relief: BTreeMap<String, f64> = BTreeMap::new();
     let mut total = 0.0;
     for (l, x) in labels.iter().zip(d) {
-        if l.direction != Direction::Still {
-            let e = by_dir.entry(l.direction.label()).or_default();
-            e.0 += x;
-            e.1 += 1;
+        if l.channel == Channel::SwTorque {
+            let magnitude = match l.direction {
+                Direction::Clockwise => -x,
+                Direction::Anticlockwise => *x,
+                Direction::Still => f64::NAN,
+            };
+            if magnitude.is_finite() {
+                let e = by_dir.entry(l.direction.label()).or_default();
+                e.0 += magnitude;
+                e.1 += 1;
+            }
         }
         *by_phase.entry(l.phase.label()).or_default() += x * x;
         *by_relief
@@ -335,24 +345,35 @@ fn signature(labels: &[Label], d: &[f64]) -> String {
             .or_default() += x * x;
         total += x * x;
     }
-    let mean = |k: &str| by_dir.get(k).map_or(0.0, |(s, n)| s / (*n).max(1) as f64);
-    let top = |m: &BTreeMap<_, f64>| -> String {
-        m.iter()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(k, v): (&_, &f64)| format!("{k} ({:.0} %)", 100.0 * v / total.max(1e-300)))
-            .unwrap_or_default()
+    let mean = |k: &str| {
+        by_dir.get(k).map_or("n/a".to_string(), |(s, n)| {
+            format!("{:+.2}σ", s / (*n).max(1) as f64)
+        })
     };
-    let phase_top = by_phase
-        .iter()
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(k, v)| format!("{k} ({:.0} %)", 100.0 * v / total.max(1e-300)))
-        .unwrap_or_default();
-    format!(
-        "correction mean CW {:+.2}σ, CCW {:+.2}σ; most in phase {phase_top}, relief {}",
+    if total <= 0.0 {
+        return "no imprint on these runs".into();
+    }
+    // where it acts most, for a grouping with more than one level (one relief or one phase
+    // in the whole campaign says nothing)
+    let top = |m: &BTreeMap<&str, f64>| -> Option<String> {
+        (m.len() > 1)
+            .then(|| m.iter().max_by(|a, b| a.1.total_cmp(b.1)))
+            .flatten()
+            .map(|(k, v)| format!("{k} ({:.0} %)", 100.0 * v / total))
+    };
+    let reliefs: BTreeMap<&str, f64> = by_relief.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+    let mut s = format!(
+        "torque magnitude changed by CW {}, CCW {} on average",
         mean("CW"),
-        mean("CCW"),
-        top(&by_relief)
-    )
+        mean("CCW")
+    );
+    if let Some(p) = top(&by_phase) {
+        s += &format!("; most in phase {p}");
+    }
+    if let Some(r) = top(&reliefs) {
+        s += &format!("; most at relief {r}");
+    }
+    s
 }
 
 struct Screen {
@@ -1143,6 +1164,42 @@ mod tests {
             cols,
             probes,
         }
+    }
+
+    #[test]
+    fn signature_by_hand() {
+        use crate::measurement::regime::Phase;
+        use crate::measurement::residuals::Item;
+        let label = |direction, channel, relief_bar| Label {
+            item: Item::Row(0, 0),
+            channel,
+            sample: 0,
+            direction,
+            phase: Phase::Steady,
+            speed_rpm: 10.0,
+            relief_bar,
+            measured: 1.0,
+            sigma: 0.01,
+        };
+        // a correction of −1 σ on the signed torque both ways: heavier clockwise (CW torque
+        // is negative), lighter anticlockwise; the valve-angle entry is no torque and one phase
+        // and one relief say nothing about where
+        let labels = [
+            label(Direction::Clockwise, Channel::SwTorque, 100.0),
+            label(Direction::Anticlockwise, Channel::SwTorque, 100.0),
+            label(Direction::Clockwise, Channel::ValveAngle, 100.0),
+        ];
+        let s = signature(&labels, &[-1.0, -1.0, 7.0]);
+        assert_eq!(
+            s,
+            "torque magnitude changed by CW +1.00σ, CCW -1.00σ on average"
+        );
+        // two reliefs: the one where it acts most, by its share of the squared correction
+        let mut two = labels.clone();
+        two[1].relief_bar = 150.0;
+        let s = signature(&two, &[-1.0, -3.0, 0.0]);
+        assert!(s.ends_with("; most at relief 150 bar (90 %)"), "{s}");
+        assert_eq!(signature(&labels, &[0.0; 3]), "no imprint on these runs");
     }
 
     #[test]
