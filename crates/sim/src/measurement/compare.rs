@@ -3,8 +3,9 @@
 
 use crate::error::SimError;
 use crate::measurement::campaign::Campaign;
+use crate::measurement::channel::Channel;
 use crate::measurement::errors::{ErrorRow, error_table};
-use crate::measurement::residuals::{Evaluator, Label};
+use crate::measurement::residuals::Evaluator;
 use crate::model::Model;
 
 /// Result of a comparison.
@@ -37,7 +38,7 @@ pub fn compare<'a>(campaign: &'a Campaign, model: &Model) -> Result<Comparison<'
         .remove(0);
     let (runs, sums) = names(campaign);
     let errors = error_table(&evaluator.labels, &simulated, &runs, &sums);
-    let findings = findings(&errors, &evaluator.labels);
+    let findings = findings(&errors, &evaluator.noise_source);
     Ok(Comparison {
         evaluator,
         simulated,
@@ -47,7 +48,12 @@ pub fn compare<'a>(campaign: &'a Campaign, model: &Model) -> Result<Comparison<'
 }
 
 /// The worst groups of each channel, and a direction split when the biases differ.
-pub fn findings(errors: &[ErrorRow], _labels: &[Label]) -> Vec<String> {
+/// `noise_source`: whether each time-series channel's noise was stated or estimated (a
+/// channel without an entry is weighted by the summary tables' stated uncertainty).
+pub fn findings(
+    errors: &[ErrorRow],
+    noise_source: &std::collections::BTreeMap<Channel, &'static str>,
+) -> Vec<String> {
     let mut out = Vec::new();
     let mut channels: Vec<_> = errors.iter().map(|e| e.channel).collect();
     channels.dedup();
@@ -58,26 +64,40 @@ pub fn findings(errors: &[ErrorRow], _labels: &[Label]) -> Vec<String> {
             .iter()
             .find(|e| e.channel == c && e.group == "all")
             .unwrap();
+        let source = match noise_source.get(&c) {
+            Some(&"estimated") => "estimated from the data",
+            Some(_) => "stated in the campaign",
+            None => "the summary's stated uncertainty",
+        };
         out.push(format!(
-            "{c}: RMS error {:.4} {} ({:.1}× noise), bias {:+.4}",
+            "{c}: RMS error {:.4} {u} ({:.1}× the noise, σ {:.4} {u}, {source}), mean model − measured {:+.4} {u} (signed: clockwise angles and torques are negative)",
             all.rms,
-            c.unit(),
             all.rms_over_noise(),
-            all.bias
+            all.noise,
+            all.bias,
+            u = c.unit(),
         ));
+        // a grouping whose every entry has one value (one relief in the whole campaign)
+        // points nowhere: the worst of it is all of it
+        let levels = |group: &str| {
+            errors
+                .iter()
+                .filter(|e| e.channel == c && e.group == group)
+                .count()
+        };
         if let Some(worst) = errors
             .iter()
-            .find(|e| e.channel == c && e.group != "all" && e.group != "run")
+            .find(|e| e.channel == c && e.group != "all" && e.group != "run" && levels(e.group) > 1)
         {
             out.push(format!(
-                "{c}: fails most where {} = {}: RMS {:.4} {} ({:.1}× noise), bias {:+.4}, {:.0} % of the squared error",
+                "{c}: fails most where {} = {}: RMS {:.4} {u} ({:.1}× the noise), mean model − measured {:+.4} {u}, {:.0} % of the squared error",
                 worst.group,
                 worst.value,
                 worst.rms,
-                c.unit(),
                 worst.rms_over_noise(),
                 worst.bias,
-                100.0 * worst.share
+                100.0 * worst.share,
+                u = c.unit(),
             ));
         }
         let dir = |v: &str| {
@@ -91,12 +111,12 @@ pub fn findings(errors: &[ErrorRow], _labels: &[Label]) -> Vec<String> {
             let noise = 0.5 * (cw.noise + ccw.noise);
             if (m_cw - m_ccw).abs() > 3.0 * noise && m_cw * m_ccw < 0.0 {
                 out.push(format!(
-                    "{c}: the error depends on direction: the model's magnitude is {} by {:.4} {} clockwise and {} by {:.4} anticlockwise (a symmetric model cannot produce such a split)",
+                    "{c}: the error depends on direction: the model's magnitude is {} by {:.4} {u} clockwise and {} by {:.4} {u} anticlockwise (a symmetric model cannot produce such a split)",
                     if m_cw > 0.0 { "too large" } else { "too small" },
                     m_cw.abs(),
-                    c.unit(),
                     if m_ccw > 0.0 { "too large" } else { "too small" },
-                    m_ccw.abs()
+                    m_ccw.abs(),
+                    u = c.unit(),
                 ));
             }
         }
