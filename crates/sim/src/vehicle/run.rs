@@ -692,15 +692,26 @@ pub fn write_outputs(
     ];
     let p = tmp.path().join("time.svg");
     hydrosteer_plot::write_panels(&p, &time_panels, 2).map_err(|e| plot_err(&p, e))?;
+    // The loops from where the loop metrics start: a start-up kick (≈4 N·m when the command
+    // moves at t = 0) would take most of the torque axis and is no part of the loop; the time
+    // plots keep it.
+    let from_s = run.summary.loop_metrics_from_s;
+    let skip = t.partition_point(|x| *x < from_s);
+    let (th_loop, tq_loop) = (&th[skip.min(th.len())..], &tq_[skip.min(tq_.len())..]);
+    let after = if skip > 0 {
+        format!(" (from {from_s} s: the start-up left out)")
+    } else {
+        String::new()
+    };
     let p = tmp.path().join("loop.svg");
     hydrosteer_plot::write_chart(
         &p,
         &hydrosteer_plot::Chart::new(
-            "Torque–angle loop",
-            "steering-wheel angle (deg)",
-            "torque (N·m)",
+            format!("Torque–angle loop{after}"),
+            "steering-wheel angle (deg, + anticlockwise)",
+            "torque (N·m, + anticlockwise)",
         )
-        .line("driver torque", xy(th, tq_)),
+        .line("driver torque", xy(th_loop, tq_loop)),
     )
     .map_err(|e| plot_err(&p, e))?;
     if let Some(b) = baseline_peak {
@@ -708,11 +719,11 @@ pub fn write_outputs(
         hydrosteer_plot::write_chart(
             &p,
             &hydrosteer_plot::Chart::new(
-                format!("Torque–angle loop normalised by the baseline peak {b:.3} N·m"),
-                "steering-wheel angle (deg)",
+                format!("Torque–angle loop normalised by the baseline peak {b:.3} N·m{after}"),
+                "steering-wheel angle (deg, + anticlockwise)",
                 "torque / baseline peak",
             )
-            .line("normalised torque", xy(th, &normalised(tq_, b))),
+            .line("normalised torque", xy(th_loop, &normalised(tq_loop, b))),
         )
         .map_err(|e| plot_err(&p, e))?;
     }
