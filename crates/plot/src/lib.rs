@@ -142,6 +142,28 @@ fn register_font() {
     });
 }
 
+/// Tick labels for an axis from `lo` to `hi`: as many decimals as the tick spacing (about a
+/// tenth of the range) needs, and never "-0.0" for a tick that is zero but for round-off.
+fn tick_label(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let step = ((hi - lo).abs() / 10.0).max(f64::MIN_POSITIVE);
+    let decimals = (-step.log10().floor()).clamp(0.0, 12.0) as usize;
+    let zero = 1e-9 * step;
+    move |v: &f64| {
+        let v = if v.abs() < zero { 0.0 } else { *v };
+        let text = format!("{v:.decimals$}");
+        // a small negative that rounds to zero at this precision
+        if text
+            .trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            text.trim_start_matches('-').to_string()
+        } else {
+            text
+        }
+    }
+}
+
 fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
@@ -161,7 +183,10 @@ where
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(&e))?;
+    let (x_tick, y_tick) = (tick_label(x0, x1), tick_label(y0, y1));
     ctx.configure_mesh()
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
         .label_style((FONT, 13))
@@ -191,11 +216,19 @@ where
                     .map_err(|e| err(&e))?
             };
             if first && !s.label.is_empty() {
+                // the key drawn as the line is: two dashes for a dashed series
+                let dashed = s.dashed;
                 anno.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 18, y)],
-                        ShapeStyle::from(&colour).stroke_width(2),
-                    )
+                    let key = ShapeStyle::from(&colour).stroke_width(2);
+                    // offsets from the key's anchor; a solid key is one piece drawn twice
+                    let (a, b) = if dashed {
+                        (((0, 0), (7, 0)), ((11, 0), (18, 0)))
+                    } else {
+                        (((0, 0), (18, 0)), ((0, 0), (18, 0)))
+                    };
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![a.0, a.1], key)
+                        + PathElement::new(vec![b.0, b.1], key)
                 });
             }
             first = false;
@@ -308,6 +341,19 @@ mod tests {
         Chart::new("sine", "t (s)", "y (mm²)")
             .line("a", pts.clone())
             .dashed_line("b", pts.iter().map(|&(x, y)| (x, 0.5 * y)).collect())
+    }
+
+    #[test]
+    fn tick_labels_by_hand() {
+        // a range of about 2: ticks 0.2 apart, one decimal; round-off around zero is 0
+        let f = tick_label(-1.0, 1.0);
+        assert_eq!(f(&-1.0e-17), "0.0");
+        assert_eq!(f(&-0.04), "0.0");
+        assert_eq!(f(&0.6), "0.6");
+        assert_eq!(f(&-0.6), "-0.6");
+        // 160° wide: whole numbers; 0.01 wide: three decimals
+        assert_eq!(tick_label(-80.0, 80.0)(&-60.0), "-60");
+        assert_eq!(tick_label(0.0, 0.01)(&0.004), "0.004");
     }
 
     #[test]
