@@ -43,8 +43,12 @@ pub fn rewrite_column_friction(text: &str, f: &Friction) -> Result<String, Strin
     Ok(out)
 }
 
-fn report(c: &Calibration, relief_bar: f64) -> serde_json::Value {
+fn report(c: &Calibration, relief_bar: f64, rig: &Rig, update_model: bool) -> serde_json::Value {
     serde_json::json!({
+        "rig_file": rig.path.display().to_string(),
+        "model_file": rig.model.path.display().to_string(),
+        "model_file_updated": update_model,
+        "target": "paper Table 2: the mean of the clockwise and anticlockwise torques per speed (the split is diagnose's and fit's)",
         "relief_bar_assumed": relief_bar,
         "column_friction": {
             "breakaway_Nm": c.friction.breakaway,
@@ -89,7 +93,7 @@ pub fn run(
     crate::common::pool(jobs, Some(PARALLEL_RUNS))?;
     let c = crate::progress::counting_runs("calibrate", || calibrate(&rig, relief_pa, 10))
         .map_err(|e| e.to_string())?;
-    let json = report(&c, relief_pa / 1e5);
+    let json = report(&c, relief_pa / 1e5, &rig, update_model);
     for (rpm, m, s) in &c.fit {
         note!(
             "steer: {rpm:>4} rpm: measured {m:.3} N·m, simulated {s:.4} N·m ({:+.2} %)",
