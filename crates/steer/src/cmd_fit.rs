@@ -177,8 +177,9 @@ pub fn run(args: Args) -> Result<(), String> {
         "with": args.with,
         "parameters": f.parameters.iter().map(fitted_json).collect::<Vec<_>>(),
         "criteria": {
-            "before": { "n": c0.n, "k": c0.k, "rss": c0.rss, "aic": c0.aic, "bic": c0.bic },
-            "after": { "n": c1.n, "k": c1.k, "rss": c1.rss, "aic": c1.aic, "bic": c1.bic },
+            // weighted: Σ ((model − measured) / σ)², so χ²/n = 1 is the noise level
+            "before": { "n": c0.n, "k": c0.k, "weighted_rss": c0.rss, "chi2_per_n": c0.rss / c0.n.max(1) as f64, "aic": c0.aic, "bic": c0.bic },
+            "after": { "n": c1.n, "k": c1.k, "weighted_rss": c1.rss, "chi2_per_n": c1.rss / c1.n.max(1) as f64, "aic": c1.aic, "bic": c1.bic },
         },
         "held_out_torque_rms_Nm": f.held_out_torque_rms.map(|(b, a)| serde_json::json!({"before": b, "after": a})),
         "errors_before": pairs(&before),

@@ -77,8 +77,8 @@ fn compare_and_fit_on_table2_write_their_outputs() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
     assert!(
-        json["criteria"]["after"]["rss"].as_f64().unwrap()
-            < json["criteria"]["before"]["rss"].as_f64().unwrap()
+        json["criteria"]["after"]["weighted_rss"].as_f64().unwrap()
+            < json["criteria"]["before"]["weighted_rss"].as_f64().unwrap()
     );
 }
 
