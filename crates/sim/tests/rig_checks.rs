@@ -42,13 +42,9 @@ fn volume_balance_within_a_tenth_of_a_percent() {
     }
 }
 
-/// The progress the commands show for a diagnosis or a fit is this count: every integration
-/// adds one when it ends, also one that fails (other tests run in this process at the same
-/// time, so the count may rise by more).
-#[test]
-fn every_integration_is_counted_when_it_ends_also_a_failed_one() {
-    let (_, rig, _d) = common::rigs().remove(0);
-    let sys = System::new(
+/// The rig's system at 100 bar with the wheel held still for 2 s.
+fn held_still(rig: &hydrosteer_sim::rig::Rig) -> System {
+    System::new(
         rig.model.clone(),
         rig.system(
             &rig.model,
@@ -61,7 +57,16 @@ fn every_integration_is_counted_when_it_ends_also_a_failed_one() {
         .load,
         Profile::still(2.0),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// The progress the commands show for a diagnosis or a fit is this count: every integration
+/// adds one when it ends, also one that fails (other tests run in this process at the same
+/// time, so the count may rise by more).
+#[test]
+fn every_integration_is_counted_when_it_ends_also_a_failed_one() {
+    let (_, rig, _d) = common::rigs().remove(0);
+    let sys = held_still(&rig);
     let x0 = sys.initial_state();
     let before = integrations_finished();
     integrate(&sys, &x0, &[2.0], &[2.0], &rig.solver).unwrap();
@@ -78,20 +83,7 @@ fn every_integration_is_counted_when_it_ends_also_a_failed_one() {
 #[test]
 fn closed_centre_passes_no_flow_from_p() {
     for (label, rig, _d) in common::rigs() {
-        let sys = System::new(
-            rig.model.clone(),
-            rig.system(
-                &rig.model,
-                Case {
-                    relief: 100e5,
-                    speed: RPM,
-                },
-            )
-            .unwrap()
-            .load,
-            Profile::still(2.0),
-        )
-        .unwrap();
+        let sys = held_still(&rig);
         let x0 = sys.initial_state();
         let (xs, _) = integrate(&sys, &x0, &[2.0], &[1.0, 2.0], &rig.solver).unwrap();
         for x in &xs {
