@@ -2,7 +2,7 @@
 //! field, and no table left behind.
 
 use hydrosteer_geometry::GeometryError;
-use hydrosteer_geometry::gerotor::pipeline::run;
+use hydrosteer_geometry::gerotor::pipeline::{RunReport, run};
 use hydrosteer_geometry::gerotor::synth::write_reference;
 use hydrosteer_geometry::mesh::{read_mesh, write_stl};
 use std::path::{Path, PathBuf};
@@ -27,6 +27,18 @@ impl Case {
     fn out(&self) -> PathBuf {
         self.dir.path().join("areas")
     }
+    /// Run the reference rotor, stator and manifest at `step` (deg).
+    fn run_reference(&self, step: f64) -> Result<RunReport, GeometryError> {
+        run(
+            &self.p("_rotor.stl"),
+            &self.p("_stator.stl"),
+            &self.p(".manifest.toml"),
+            step,
+            &self.out(),
+            None,
+            "test",
+        )
+    }
     /// Run with the given rotor, stator and manifest; assert failure and no output.
     fn fails(&self, rotor: &Path, stator: &Path, manifest: &Path, step: f64) -> GeometryError {
         let err = run(rotor, stator, manifest, step, &self.out(), None, "test").unwrap_err();
@@ -50,16 +62,7 @@ impl Case {
 #[test]
 fn the_good_case_runs() {
     let c = Case::new();
-    let r = run(
-        &c.p("_rotor.stl"),
-        &c.p("_stator.stl"),
-        &c.p(".manifest.toml"),
-        1.0,
-        &c.out(),
-        None,
-        "test",
-    )
-    .unwrap();
+    let r = c.run_reference(1.0).unwrap();
     assert_eq!(r.rows, 360);
     assert!(r.csv.ends_with("orbit_60.csv") && r.csv.exists() && r.meta.exists());
     let meta: serde_json::Value =
@@ -412,16 +415,7 @@ fn a_manifest_of_another_motor_is_flagged() {
     .unwrap();
     assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
     assert!(r.warnings[0].contains("185 cm³"), "{}", r.warnings[0]);
-    let ok = run(
-        &c.p("_rotor.stl"),
-        &c.p("_stator.stl"),
-        &c.p(".manifest.toml"),
-        1.0,
-        &c.out(),
-        None,
-        "test",
-    )
-    .unwrap();
+    let ok = c.run_reference(1.0).unwrap();
     assert!(ok.warnings.is_empty(), "{:?}", ok.warnings);
 }
 
@@ -501,16 +495,7 @@ fn a_rotor_with_a_spline_bore_gives_the_same_table() {
 #[test]
 fn an_inside_out_mesh_is_named_or_changes_nothing() {
     let c = Case::new();
-    let good = run(
-        &c.p("_rotor.stl"),
-        &c.p("_stator.stl"),
-        &c.p(".manifest.toml"),
-        2.0,
-        &c.out(),
-        None,
-        "test",
-    )
-    .unwrap();
+    let good = c.run_reference(2.0).unwrap();
     let expected = std::fs::read_to_string(&good.csv).unwrap();
     for part in [
         "rotor",

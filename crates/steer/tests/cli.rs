@@ -68,6 +68,14 @@ fn expect_failure(dir: &Path, needles: &[&str]) {
     assert!(!dir.join("out").exists(), "partial output left");
 }
 
+/// In a fresh tree, replace `from` by `to` in `file` (relative to the tree) and expect the
+/// small rig run to fail with all of `needles`.
+fn rejects_edit(file: &str, from: &str, to: &str, needles: &[&str]) {
+    let dir = tree();
+    edit(&dir.path().join(file), from, to);
+    expect_failure(dir.path(), needles);
+}
+
 #[test]
 fn small_rig_run_writes_csv_time_series_and_plots() {
     let dir = tree();
@@ -102,49 +110,42 @@ fn small_rig_run_writes_csv_time_series_and_plots() {
 
 #[test]
 fn unknown_key_is_rejected_with_file_and_key() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "[oil]\n",
         "[oil]\ncolour = \"amber\"\n",
+        &["baseline.toml", "unknown field `colour`"],
     );
-    expect_failure(dir.path(), &["baseline.toml", "unknown field `colour`"]);
 }
 
 #[test]
 fn missing_unit_is_rejected() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "density = \"870 kg/m³\"",
         "density = 870",
-    );
-    expect_failure(
-        dir.path(),
         &["baseline.toml", "oil.density", "missing unit"],
     );
 }
 
 #[test]
 fn wrong_unit_is_rejected() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "flow = \"20 L/min\"",
         "flow = \"20 bar\"",
+        &["supply.flow", "not a unit of flow"],
     );
-    expect_failure(dir.path(), &["supply.flow", "not a unit of flow"]);
 }
 
 #[test]
 fn negative_volume_is_rejected() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "P = { volume = \"20 cm³\"",
         "P = { volume = \"-20 cm³\"",
+        &["volumes.P.volume", "positive"],
     );
-    expect_failure(dir.path(), &["volumes.P.volume", "positive"]);
 }
 
 #[test]
@@ -172,14 +173,10 @@ fn stale_table_names_the_mesh_and_the_fix() {
 
 #[test]
 fn solver_that_cannot_proceed_reports_time_and_state() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/rig/small.toml"),
+    rejects_edit(
+        "sim/rig/small.toml",
         "max_steps = 400000",
         "max_steps = 50",
-    );
-    expect_failure(
-        dir.path(),
         &[
             "solver failed at t =",
             "maximum number of timesteps",
@@ -361,13 +358,12 @@ fn repeated_condition_is_rejected_with_its_key() {
 
 #[test]
 fn empty_speeds_blame_speeds() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/rig/small.toml"),
+    rejects_edit(
+        "sim/rig/small.toml",
         "speeds = [\"50 rpm\"]",
         "speeds = []",
+        &["small.toml", "key `speeds`", "at least one"],
     );
-    expect_failure(dir.path(), &["small.toml", "key `speeds`", "at least one"]);
 }
 
 #[test]
@@ -426,14 +422,10 @@ fn conditions_too_close_for_distinct_file_names_are_rejected() {
 
 #[test]
 fn a_supply_relief_below_stand_by_is_rejected() {
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "max_pressure = \"210 bar\"",
         "max_pressure = \"15 bar\"",
-    );
-    expect_failure(
-        dir.path(),
         &[
             "baseline.toml",
             "supply.max_pressure",
@@ -446,14 +438,10 @@ fn a_supply_relief_below_stand_by_is_rejected() {
 fn a_rig_relief_the_supply_cannot_reach_is_rejected() {
     // P is capped at 40 bar, so the 50 bar rig relief would never open: the run was of 40
     // bar under the name 50 bar.
-    let dir = tree();
-    edit(
-        &dir.path().join("sim/models/baseline.toml"),
+    rejects_edit(
+        "sim/models/baseline.toml",
         "max_pressure = \"210 bar\"",
         "max_pressure = \"40 bar\"",
-    );
-    expect_failure(
-        dir.path(),
         &["small.toml", "relief_pressures[0]", "max_pressure (40 bar"],
     );
 }
