@@ -179,3 +179,77 @@ fn sine_volume_and_energy_balance_within_a_tenth_of_a_percent() {
     let cycles = r.metrics.cycle_areas.len() as f64;
     assert!(cycles >= 1.0);
 }
+
+#[test]
+fn pump_line_returns_to_stand_by_while_the_valve_is_shut() {
+    // Around the reversal at −75° (3.75 s) the valve passes neutral and the steering unit
+    // draws nothing from P for ≈ 0.4 s (3.85–4.25 s: pump at zero stroke, LS drained). The
+    // pump's case leakage (pump.leakage, off in tractor.toml) then brings its line back to
+    // stand-by, margin − band·(ε − ½) ≈ 21 bar over LS. Without it the compensator's overshoot
+    // stays trapped (32.4 bar, constant, with no flow) and is discharged into P when the next
+    // turn begins.
+    let (root, _g) = tractor_common::tree();
+    let (model, mut tractor) = tractor_common::tractor(&root);
+    let man = hydrosteer_sim::vehicle::manoeuvre::Manoeuvre::load(
+        &root.join("sim/manoeuvres/sine_75deg_0p2hz.toml"),
+    )
+    .unwrap();
+    let mean_over_ls = |tractor: &hydrosteer_sim::vehicle::config::TractorConfig| {
+        let r = hydrosteer_sim::vehicle::run::run_manoeuvre(&model, tractor, &man).unwrap();
+        let col = |n: &str| r.column(n).unwrap().to_vec();
+        let (t, p_pump, p_ls, eps) = (
+            col("time_s"),
+            col("p_pump_bar"),
+            col("p_LS_bar"),
+            col("pump_fraction"),
+        );
+        let over: Vec<f64> = (0..t.len())
+            .filter(|&i| t[i] >= 3.95 && t[i] < 4.2)
+            .map(|i| {
+                assert!(
+                    eps[i] < 0.02 && p_ls[i].abs() < 0.1,
+                    "t {} s: not shut",
+                    t[i]
+                );
+                p_pump[i] - p_ls[i]
+            })
+            .collect();
+        over.iter().sum::<f64>() / over.len() as f64
+    };
+    assert_eq!(tractor.load.pump.leakage, 0.0, "tractor.toml ships without");
+    let trapped = mean_over_ls(&tractor);
+    tractor.load.pump.leakage = 0.015e-3 / 60.0 / 1e5; // 0.015 L/min/bar
+    let leaking = mean_over_ls(&tractor);
+    println!(
+        "pump line over LS while shut: {trapped:.2} bar trapped, {leaking:.2} bar with leakage"
+    );
+    assert!((leaking - 21.0).abs() < 2.0, "{leaking} bar");
+    assert!(trapped > 25.0, "{trapped} bar");
+}
+
+#[test]
+fn summary_names_where_its_metrics_start() {
+    // The sweep metrics read the start of the loop metrics from the run summary's JSON by name.
+    use hydrosteer_sim::study::metrics::{LOOP_METRICS_FROM_KEY, StudyMetrics};
+    use hydrosteer_sim::study::record::LoopSeries;
+    let r = sine();
+    let mut json = serde_json::to_value(&r.summary).unwrap();
+    assert_eq!(
+        json[LOOP_METRICS_FROM_KEY].as_f64(),
+        Some(r.summary.loop_metrics_from_s)
+    );
+    assert!(r.summary.loop_metrics_from_s > 0.0);
+    let series = LoopSeries {
+        time_s: r.column("time_s").unwrap().to_vec(),
+        sw_angle_deg: r.column("sw_angle_deg").unwrap().to_vec(),
+        sw_torque_nm: r.column("sw_torque_Nm").unwrap().to_vec(),
+    };
+    let m = StudyMetrics::of_run(&series, &json).unwrap();
+    // the same samples as the run's own metrics: the same peaks and area
+    assert!((m.peak_positive_Nm - r.metrics.peak_positive).abs() < 1e-12);
+    assert!((m.peak_negative_Nm - r.metrics.peak_negative).abs() < 1e-12);
+    assert!((m.loop_area_J_per_cycle - r.metrics.area_per_cycle).abs() < 1e-9);
+    json.as_object_mut().unwrap().remove(LOOP_METRICS_FROM_KEY);
+    let e = StudyMetrics::of_run(&series, &json).unwrap_err();
+    assert!(e.contains(LOOP_METRICS_FROM_KEY), "{e}");
+}

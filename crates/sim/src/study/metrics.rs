@@ -155,17 +155,28 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { f64::NAN } else { s / n as f64 }
 }
 
+/// The run summary's field (`RunSummary::loop_metrics_from_s`) the metrics start at; the test
+/// `summary_names_where_its_metrics_start` keeps the two spellings together.
+pub const LOOP_METRICS_FROM_KEY: &str = "loop_metrics_from_s";
+
 impl StudyMetrics {
     /// Of a study run: its series from the time its summary's loop metrics start at
     /// (`loop_metrics_from_s`: a start-up transient left out, as `steer run` leaves it out).
-    pub fn of_run(series: &super::record::LoopSeries, summary: &serde_json::Value) -> Self {
-        let from_s = summary["loop_metrics_from_s"].as_f64().unwrap_or(0.0);
-        Self::from_series(
+    /// An error naming the key when the summary lacks it (an older build's, or a renamed
+    /// field): a silent 0 would let the start-up spike back into the metrics.
+    pub fn of_run(
+        series: &super::record::LoopSeries,
+        summary: &serde_json::Value,
+    ) -> Result<Self, String> {
+        let from_s = summary[LOOP_METRICS_FROM_KEY].as_f64().ok_or_else(|| {
+            format!("the run summary has no number `{LOOP_METRICS_FROM_KEY}` (s)")
+        })?;
+        Ok(Self::from_series(
             &series.time_s,
             &series.sw_angle_deg,
             &series.sw_torque_nm,
             from_s,
-        )
+        ))
     }
 
     /// From time (s), wheel angle (deg) and wheel torque (N·m), the samples before `from_s`

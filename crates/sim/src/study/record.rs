@@ -165,7 +165,7 @@ impl RunRecord {
         }
         // The metrics follow from the series: recomputed, so a record read back has exactly
         // the metrics of a fresh run whatever the JSON float formatting.
-        r.metrics = StudyMetrics::of_run(&r.series, &r.summary);
+        r.metrics = StudyMetrics::of_run(&r.series, &r.summary).map_err(|e| err(&p, e))?;
         Ok(r)
     }
 }

@@ -87,7 +87,10 @@ pub fn run_one(
         name: variant.name.clone(),
         labels: variant.labels.clone(),
         key: m.key.clone(),
-        metrics: StudyMetrics::of_run(s, &out.summary),
+        metrics: StudyMetrics::of_run(s, &out.summary).map_err(|message| SimError::Output {
+            path: dir.clone(),
+            message,
+        })?,
         summary: out.summary,
         series: out.series,
     };

@@ -61,6 +61,7 @@ struct RawPump {
     band: Q,
     cutoff: Q,
     time_constant: Q,
+    leakage: Q,
     line_volume: Q,
     line_wall_modulus: Q,
 }
@@ -235,6 +236,15 @@ impl TractorConfig {
                 "pump.time_constant",
                 1e-4,
                 1.0,
+            )?,
+            // Off by default (ls_pump.rs says why); ≈ 0.015 L/min/bar for a real pump.
+            leakage: r.std(
+                &p.leakage,
+                "0 L/min/bar",
+                Kind::FlowGain,
+                "pump.leakage",
+                0.0,
+                1e-9,
             )?,
         };
         let pump_line = HydraulicVolume {

@@ -307,7 +307,7 @@ impl TractorLoad {
         dx[lidx::YAW_RATE] = st.yaw_accel;
 
         // supply
-        let q_pump = self.pump.flow(eps, drive.engine_speed);
+        let q_pump = self.pump.flow(eps, drive.engine_speed, p_pl - ports.p_tank);
         dx[lidx::PUMP_FRACTION] = self.pump.fraction_rate(eps, p_pl, ports.p_ls);
         dx[lidx::PRIORITY_SPOOL] = self.priority.spool_rate(xpv, ports.p_p, ports.p_ls);
         let (a_cf, a_ef) = self.priority.areas(xpv);
@@ -429,6 +429,7 @@ pub(crate) mod tests {
                 band: 2e5,
                 cutoff: 190e5,
                 time_constant: 0.03,
+                leakage: 0.0,
             },
             priority: PriorityValve {
                 spring: 7e5,
@@ -780,7 +781,9 @@ pub(crate) mod tests {
 
     #[test]
     fn supply_settles_to_margin_and_spring_with_volume_balance() {
-        let load = tractor();
+        let mut load = tractor();
+        // with a real pump's case leakage (off in tractor.toml), 0.015 L/min/bar
+        load.pump.leakage = 0.015e-3 / 60.0 / 1e5;
         // P node (20 cm³) fed by CF, drained through a 4 mm² "open steering unit" to a load at
         // 100 bar that LS senses. Integrate the supply states with small explicit steps.
         let p_load = 100e5;
@@ -859,13 +862,14 @@ pub(crate) mod tests {
         };
         f.add_to(&nodes, &mut q);
         assert!((q[0] + q[1] + q[4] - (f.q_cf + f.q_excess)).abs() < 1e-15 && q[2] == 0.0);
-        // Supply off: no delivery.
+        // Supply off: no delivery, only the case leakage draining the line.
         let off = Drive {
             engine_speed: 0.0,
             ..DRIVE
         };
         let pr = ports(0.0, 0.0);
         let f = load.rates(&x, &pr, &off, &mut dx);
-        assert_eq!(f.q_pump, 0.0);
+        assert!(f.q_pump < 0.0);
+        assert_eq!(f.q_pump, -load.pump.leakage * p_pl);
     }
 }

@@ -4,7 +4,7 @@
 //! ```text
 //! ε_cmd = s((Δp_margin − (p_P − p_LS)) / Δp_band + ½) · s((p_max − p_P) / Δp_band + ½)
 //! dε/dt = (ε_cmd − ε) / τ
-//! Q = ε · D_max · n_engine · i_pump
+//! Q = ε · D_max · n_engine · i_pump − k_leak · (p_P − p_T)
 //! s(x) = smooth clamp of x to [0, 1]
 //! ```
 //! Ports: delivery `P` (pressure p_P, flow Q out), load-sense `LS` (pressure p_LS, no flow).
@@ -13,8 +13,21 @@
 //! (–, default 1), margin `Δp_margin` (Pa, default 20 bar, 15–30 bar), compensator band
 //! `Δp_band` (Pa, default 2 bar: the pressure change that takes the pump from zero to full
 //! stroke), cut-off `p_max` (Pa, default 190 bar, 175–210 bar), response time `τ` (s, default
-//! 0.03). The band is what makes the compensator a proportional controller: in steady state
+//! 0.03), case leakage `k_leak` (m³/(s·Pa), tractor.toml default 0). The band is what makes
+//! the compensator a proportional controller: in steady state
 //! p_P − p_LS = Δp_margin − Δp_band (ε − ½).
+//!
+//! Why the leakage: without it a pump at zero stroke cannot lower its own delivery pressure.
+//! When the steering unit closed at a reversal, the pressure the compensator's lag had built
+//! stayed trapped in the pump line (113–130 bar for 0.4 s on the paper's sine, with no flow)
+//! and was discharged into P when the next turn began. A real pump's case leakage, ≈ 3 % of
+//! its full flow at its cut-off (0.015 L/min/bar: 2.8 of 94.5 L/min at 190 bar), brings the
+//! line back to stand-by within ≈ 0.1 s (V / (B k) with the 100 cm³ line). It is off in the
+//! shipped tractor: with it, the point symmetry of the sine's periodic loop went from 0.35 %
+//! to 1.45 % of the peak (0.42 % at 0.005, 0.25 % at 0.05 L/min/bar), through the phase of
+//! the pump line's ringing (±1.5 bar while steering, with or without leakage: a 30 ms swash
+//! plate on a 2 bar band against a 100 cm³ line is lightly damped), not through anything the
+//! leakage does by itself (docs/vehicle.md).
 
 use crate::real::{Real, smooth_step};
 
@@ -40,6 +53,8 @@ pub struct LoadSensingPump {
     pub cutoff: f64,
     /// First-order response time of the swash plate (s).
     pub time_constant: f64,
+    /// Case leakage per pressure over the case (tank) pressure (m³/(s·Pa)).
+    pub leakage: f64,
 }
 
 impl LoadSensingPump {
@@ -55,9 +70,12 @@ impl LoadSensingPump {
         (self.commanded_fraction(p_pump, p_ls) - fraction) / self.time_constant
     }
 
-    /// Delivered flow (m³/s) at displacement fraction `fraction` and engine speed (rad/s).
-    pub fn flow<T: Real>(&self, fraction: T, engine_speed: f64) -> T {
+    /// Delivered flow (m³/s) at displacement fraction `fraction`, engine speed (rad/s) and
+    /// delivery pressure over the case `p_over_case` (Pa): the swept flow less the case
+    /// leakage, negative when a destroked pump drains its line.
+    pub fn flow<T: Real>(&self, fraction: T, engine_speed: f64, p_over_case: T) -> T {
         fraction * (self.max_displacement * engine_speed * self.drive_ratio)
+            - p_over_case * self.leakage
     }
 }
 
@@ -72,6 +90,7 @@ mod tests {
         band: 2e5,
         cutoff: 190e5,
         time_constant: 0.03,
+        leakage: 0.015e-3 / 60.0 / 1e5,
     };
 
     #[test]
@@ -86,8 +105,14 @@ mod tests {
         // Cut-off: with LS far above, delivery at 190 bar is held to half stroke.
         let cut: f64 = PUMP.commanded_fraction(190e5, 250e5);
         assert!((cut - 0.5).abs() < 1e-6, "{cut}");
-        // 45 cm³/rev at 2100 rpm, full stroke: 94.5 L/min.
-        let q: f64 = PUMP.flow(1.0, 2100.0 * std::f64::consts::PI / 30.0);
+        // 45 cm³/rev at 2100 rpm, full stroke: 94.5 L/min; less 0.015 L/min/bar × 190 bar of
+        // case leakage: 91.65 L/min. Destroked at 100 bar: 1.5 L/min drawn from the line.
+        let n = 2100.0 * std::f64::consts::PI / 30.0;
+        let q: f64 = PUMP.flow(1.0, n, 0.0);
         assert!((q * 60_000.0 - 94.5).abs() < 1e-9, "{}", q * 60_000.0);
+        let q: f64 = PUMP.flow(1.0, n, 190e5);
+        assert!((q * 60_000.0 - 91.65).abs() < 1e-9, "{}", q * 60_000.0);
+        let q: f64 = PUMP.flow(0.0, n, 100e5);
+        assert!((q * 60_000.0 + 1.5).abs() < 1e-9, "{}", q * 60_000.0);
     }
 }

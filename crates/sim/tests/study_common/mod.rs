@@ -87,7 +87,7 @@ impl FakeSim {
         }
         Ok(SimOutput {
             series: s,
-            summary: serde_json::json!({"duration_s": dur, "wall_time_s": 0.001 * i_noise()}),
+            summary: serde_json::json!({"duration_s": dur, "loop_metrics_from_s": 0.0, "wall_time_s": 0.001 * i_noise()}),
         })
     }
 }
