@@ -161,7 +161,7 @@ pub fn plot(csv_path: &Path, out_dir: &Path) -> Result<(), String> {
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("orbit");
-    let x_label = format!("gear angle (deg), first {window:.0}°");
+    let x_label = format!("gear angle (deg, + counter-clockwise seen from +z), first {window:.0}°");
     let mut volumes =
         hydrosteer_plot::Chart::new(format!("{stem}: chamber volumes"), &x_label, "volume (mm³)");
     let mut rates = hydrosteer_plot::Chart::new("dV/dθ per chamber", &x_label, "dV/dθ (mm³/rad)");
@@ -210,13 +210,27 @@ pub fn plot(csv_path: &Path, out_dir: &Path) -> Result<(), String> {
             .filter(|&(a, _)| a <= window)
             .collect()
     };
-    let total = hydrosteer_plot::Chart::new(
-        "displacement rate: filling and emptying chambers",
-        &x_label,
-        "Σ dV/dθ (mm³/rad)",
-    )
-    .line("filling", keep(fill))
-    .dashed_line("emptying", keep(empty));
+    // The ripple is the point of this panel, but so is its size against the mean: the axis
+    // starts at zero and the title gives the ripple as a share of the mean.
+    let fill = keep(fill);
+    let (lo, hi, sum) = fill
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(l, h, s), p| {
+            (l.min(p.1), h.max(p.1), s + p.1)
+        });
+    let mean = sum / fill.len().max(1) as f64;
+    let title = if mean > 0.0 {
+        format!(
+            "displacement rate: filling and emptying chambers (filling ripple {:.2} % of its mean)",
+            100.0 * (hi - lo) / mean
+        )
+    } else {
+        "displacement rate: filling and emptying chambers".to_string()
+    };
+    let total = hydrosteer_plot::Chart::new(title, &x_label, "Σ dV/dθ (mm³/rad)")
+        .y_from_zero()
+        .line("filling", fill)
+        .dashed_line("emptying", keep(empty));
     let charts = [volumes, rates, areas, total];
     for ext in ["svg", "png"] {
         let path = out_dir.join(format!("{stem}.{ext}"));

@@ -142,12 +142,12 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
         .unwrap_or("rotary_valve");
     let mut chart = hydrosteer_plot::Chart::new(
         "Rotary valve flow areas",
-        "relative angle spool − sleeve (deg)",
+        "relative angle spool − sleeve (deg, + right-hand about the valve axis)",
         "flow area (mm²)",
     );
     let mut dchart = hydrosteer_plot::Chart::new(
         "Hydraulic diameters",
-        "relative angle spool − sleeve (deg)",
+        "relative angle spool − sleeve (deg, + right-hand about the valve axis)",
         "hydraulic diameter (mm)",
     );
     let mut drawn = 0;

@@ -48,6 +48,9 @@ pub struct Chart {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
+    /// The vertical axis reaches zero: for a quantity whose size, not only its ripple, is the
+    /// point (a displacement rate of 9.5 ± 0.1 mm³/rad otherwise fills the panel with ripple).
+    pub y_from_zero: bool,
 }
 
 impl Chart {
@@ -62,7 +65,14 @@ impl Chart {
             x_label: x_label.into(),
             y_label: y_label.into(),
             series: Vec::new(),
+            y_from_zero: false,
         }
+    }
+
+    /// Make the vertical axis reach zero ([`Chart::y_from_zero`]).
+    pub fn y_from_zero(mut self) -> Self {
+        self.y_from_zero = true;
+        self
     }
 
     /// Add a solid line.
@@ -99,7 +109,10 @@ impl Chart {
                 Some((x0, x1, y0, y1)) => (x0.min(x), x1.max(x), y0.min(y), y1.max(y)),
             });
         }
-        let (x0, x1, y0, y1) = b?;
+        let (x0, x1, mut y0, mut y1) = b?;
+        if self.y_from_zero {
+            (y0, y1) = (y0.min(0.0), y1.max(0.0));
+        }
         let pad = |lo: f64, hi: f64| {
             let span = hi - lo;
             let p = if span > 0.0 {
@@ -354,6 +367,16 @@ mod tests {
         // 160° wide: whole numbers; 0.01 wide: three decimals
         assert_eq!(tick_label(-80.0, 80.0)(&-60.0), "-60");
         assert_eq!(tick_label(0.0, 0.01)(&0.004), "0.004");
+    }
+
+    #[test]
+    fn y_from_zero_reaches_zero() {
+        let c =
+            Chart::new("rate", "x (deg)", "y (mm³/rad)").line("a", vec![(0.0, 9.4), (1.0, 9.6)]);
+        let (_, (lo, hi)) = c.bounds().unwrap();
+        assert!(lo > 9.0 && hi < 10.0, "{lo} {hi}");
+        let (_, (lo, hi)) = c.y_from_zero().bounds().unwrap();
+        assert!(lo < 0.0 && lo > -1.0 && hi > 9.6, "{lo} {hi}");
     }
 
     #[test]

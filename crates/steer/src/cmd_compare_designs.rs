@@ -168,8 +168,20 @@ pub fn run(args: Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let diff = table_diff(&ta, &tb);
     written.extend(write_table_diff(&args.out, &ta, &tb, &diff).map_err(|e| e.to_string())?);
+    let same = diff.connections.iter().filter(|c| c.identical()).count();
+    match (same, diff.connections.len()) {
+        (s, n) if s == n => say!("flow-area tables: identical ({n} connections)"),
+        (0, _) => {}
+        (s, _) => say!("flow-area tables: {s} connections identical"),
+    }
+    for name in &diff.only_in_a {
+        say!("{name:>6}: only in A's table");
+    }
+    for name in &diff.only_in_b {
+        say!("{name:>6}: only in B's table");
+    }
     for c in &diff.connections {
-        if c.max_abs_diff_mm2 > 0.0 {
+        if !c.identical() {
             say!(
                 "{:>6}: max |B − A| {:.4} mm², best shift {:+.2}°, residual {:.4} mm²",
                 c.connection,

@@ -30,6 +30,25 @@ pub struct ConnectionDiff {
     pub residual_after_shift_mm2: f64,
 }
 
+impl ConnectionDiff {
+    /// B equals A at every angle of A's grid.
+    pub fn identical(&self) -> bool {
+        self.max_abs_diff_mm2 == 0.0
+    }
+
+    /// `L-T: identical`, or `L-T: max |B − A| 0.512 mm², best shift +0.50°`.
+    pub fn title(&self) -> String {
+        if self.identical() {
+            format!("{}: identical", self.connection)
+        } else {
+            format!(
+                "{}: max |B − A| {:.3} mm², best shift {:+.2}°",
+                self.connection, self.max_abs_diff_mm2, self.best_shift_deg
+            )
+        }
+    }
+}
+
 /// Two valve tables compared.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableDiff {
@@ -143,14 +162,19 @@ pub fn write_table_diff(
         &(serde_json::to_string_pretty(diff).expect("json") + "\n"),
     )?;
     written.push(p);
-    let charts: Vec<hydrosteer_plot::Chart> = conns
+    // Each panel says in its title whether the curves differ and by how much, and draws
+    // B − A: a shift of a few hundredths of a degree is invisible between two 20 mm² curves.
+    let charts: Vec<hydrosteer_plot::Chart> = diff
+        .connections
         .iter()
         .zip(&cols)
-        .map(|(c, (ya, yb))| {
+        .map(|(d, (ya, yb))| {
             let pts = |y: &[f64]| a.angles().iter().copied().zip(y.iter().copied()).collect();
-            hydrosteer_plot::Chart::new(*c, "relative angle (deg)", "area (mm²)")
+            let dy: Vec<f64> = yb.iter().zip(ya).map(|(q, p)| q - p).collect();
+            hydrosteer_plot::Chart::new(d.title(), "relative angle (deg)", "area (mm²)")
                 .line("A", pts(ya))
                 .dashed_line("B", pts(yb))
+                .line("B − A", pts(&dy))
         })
         .collect();
     if !charts.is_empty() {
@@ -331,6 +355,20 @@ mod tests {
             "{c:?}"
         );
         assert!(diff.only_in_a.is_empty() && diff.only_in_b.is_empty());
+        assert!(
+            !c.identical() && c.title().contains("best shift +0.50°"),
+            "{}",
+            c.title()
+        );
+        let same = table_diff(&ta, &ta);
+        assert!(same.connections[0].identical());
+        assert_eq!(same.connections[0].title(), "L-T: identical");
+        // the picture: one panel per connection with A, B and B − A
+        let dir = tempfile::tempdir().unwrap();
+        let written = write_table_diff(dir.path(), &ta, &tb, &diff).unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("table_diff.svg")).unwrap();
+        assert_eq!(written.len(), 3);
+        assert!(svg.contains("B − A") && svg.contains("best shift"), "{svg}");
     }
 
     #[test]
