@@ -177,6 +177,87 @@ fn tick_label(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     }
 }
 
+/// A corner of the plot area, for the legend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Corner {
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+}
+
+impl Corner {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        }
+    }
+}
+
+/// The corner where the legend hides the least of the lines: the one whose legend-sized box
+/// (estimated from the labels' length and number against a 900 × 560 panel) holds the fewest
+/// points of the series, each segment sampled at eight points so that a sparse line crossing
+/// the box counts too. Ties keep the first of upper right, upper left, lower right, lower left.
+fn legend_corner(chart: &Chart, ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) -> Corner {
+    let labels: Vec<&str> = chart
+        .series
+        .iter()
+        .map(|s| s.label.as_str())
+        .filter(|l| !l.is_empty())
+        .collect();
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    // 13 px text ≈ 7 px a character, 40 px of key and margins; 18 px a row (plot ≈ 810 × 470)
+    let w = ((longest as f64 * 7.0 + 40.0) / 810.0).min(1.0);
+    let h = ((labels.len() as f64 * 18.0 + 12.0) / 470.0).min(1.0);
+    let (sx, sy) = (
+        (x1 - x0).max(f64::MIN_POSITIVE),
+        (y1 - y0).max(f64::MIN_POSITIVE),
+    );
+    let corners = [
+        Corner::UpperRight,
+        Corner::UpperLeft,
+        Corner::LowerRight,
+        Corner::LowerLeft,
+    ];
+    let inside = |c: Corner, u: f64, v: f64| match c {
+        Corner::UpperRight => u > 1.0 - w && v > 1.0 - h,
+        Corner::UpperLeft => u < w && v > 1.0 - h,
+        Corner::LowerRight => u > 1.0 - w && v < h,
+        Corner::LowerLeft => u < w && v < h,
+    };
+    let mut count = [0usize; 4];
+    for s in &chart.series {
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|&(x, y)| ((x - x0) / sx, (y - y0) / sy))
+            .collect();
+        let mut add = |u: f64, v: f64| {
+            for (k, c) in corners.iter().enumerate() {
+                count[k] += usize::from(inside(*c, u, v));
+            }
+        };
+        if let Some(&(u, v)) = pts.first() {
+            add(u, v);
+        }
+        for p in pts.windows(2) {
+            for j in 1..=8 {
+                let f = j as f64 / 8.0;
+                add(
+                    p[0].0 + f * (p[1].0 - p[0].0),
+                    p[0].1 + f * (p[1].1 - p[0].1),
+                );
+            }
+        }
+    }
+    let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
+    corners[best]
+}
+
 fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
@@ -252,7 +333,7 @@ where
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 13))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(chart, ((x0, x1), (y0, y1))).position())
             .draw()
             .map_err(|e| err(&e))?;
     }
@@ -367,6 +448,25 @@ mod tests {
         // 160° wide: whole numbers; 0.01 wide: three decimals
         assert_eq!(tick_label(-80.0, 80.0)(&-60.0), "-60");
         assert_eq!(tick_label(0.0, 0.01)(&0.004), "0.004");
+    }
+
+    #[test]
+    fn legend_goes_where_the_lines_are_not() {
+        // a rising line fills the lower left and upper right: the legend goes upper left
+        let rising = Chart::new("r", "x", "y").line("a", vec![(0.0, 0.0), (1.0, 1.0)]);
+        let b = rising.bounds().unwrap();
+        assert_eq!(legend_corner(&rising, b), Corner::UpperLeft);
+        // a falling one: upper right is free
+        let falling = Chart::new("f", "x", "y").line("a", vec![(0.0, 1.0), (1.0, 0.0)]);
+        let b = falling.bounds().unwrap();
+        assert_eq!(legend_corner(&falling, b), Corner::UpperRight);
+        // a line along the top with a notch down the middle: a lower corner, the right one
+        let top = Chart::new("t", "x", "y").line(
+            "a",
+            vec![(0.0, 1.0), (0.45, 1.0), (0.5, 0.0), (0.55, 1.0), (1.0, 1.0)],
+        );
+        let b = top.bounds().unwrap();
+        assert_eq!(legend_corner(&top, b), Corner::LowerRight);
     }
 
     #[test]
