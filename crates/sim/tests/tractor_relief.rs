@@ -52,6 +52,13 @@ fn line_relief_bounds_the_pressure_past_the_locks() {
     // the valves work: the line reaches their cracking pressure, and without them goes beyond
     assert!(p_with > relief.cracking / 1e5 - 5.0, "{p_with} bar");
     assert!(p_without > bound + 20.0, "{p_without} bar");
+    // the loop picture of a run into the locks has a second panel with the wheels clear of
+    // them, where the steering torque (≈ 1 N·m) is not flattened by the ≈ 170 N·m at the stops
+    assert!(with.summary.max_wheel_angle_deg[0] > with.summary.lock_angle_deg - 0.5);
+    let dir = tempfile::tempdir().unwrap();
+    hydrosteer_sim::vehicle::run::write_outputs(&with, dir.path(), None).unwrap();
+    let svg = std::fs::read_to_string(dir.path().join("loop.svg")).unwrap();
+    assert!(svg.contains("clear of the locks"), "no second panel");
     // the oil they pass is booked: the balances close as without them
     for r in [&with, &without] {
         assert!(r.summary.volume_balance.relative_error.abs() < 1e-3);

@@ -46,6 +46,9 @@ fn step_manoeuvre_writes_series_summary_and_plots() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    // far from the locks: one loop panel
+    let svg = std::fs::read_to_string(out.join("loop.svg")).unwrap();
+    assert!(!svg.contains("clear of the locks"));
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     for c in [

@@ -180,6 +180,10 @@ pub struct SolverSummary {
     pub states: usize,
 }
 
+/// How far from the end stops (wheel angle, deg) a sample must be to count as clear of the
+/// locks in `loop.svg`'s second panel: the stops' smooth onset is 0.1° wide (end_stop.rs).
+const LOCK_CLEARANCE_DEG: f64 = 0.5;
+
 /// Summary of one manoeuvre (serialised to `summary.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -218,6 +222,8 @@ pub struct RunSummary {
     pub normalised_peak: Option<f64>,
     /// Largest |wheel angle| of the left and right wheels (deg).
     pub max_wheel_angle_deg: [f64; 2],
+    /// Wheel angle of the end stops (deg).
+    pub lock_angle_deg: f64,
     /// Largest |lateral acceleration| (m/s²).
     pub max_lateral_accel_m_s2: f64,
     /// Largest pump-line pressure (bar).
@@ -350,6 +356,7 @@ pub fn run_manoeuvre_with(
             .collect(),
         normalised_peak: None,
         max_wheel_angle_deg: [max_abs("wheel_left_deg"), max_abs("wheel_right_deg")],
+        lock_angle_deg: tractor.load.end_stop.max_angle.to_degrees(),
         max_lateral_accel_m_s2: max_abs("lateral_accel_m_s2"),
         max_pump_pressure_bar: col("p_pump_bar").iter().cloned().fold(f64::MIN, f64::max),
         volume_balance: volume_balance(&system, &x0, states.last().unwrap()),
@@ -704,16 +711,48 @@ pub fn write_outputs(
         String::new()
     };
     let p = tmp.path().join("loop.svg");
-    hydrosteer_plot::write_chart(
-        &p,
-        &hydrosteer_plot::Chart::new(
-            format!("Torque–angle loop{after}"),
+    let whole = hydrosteer_plot::Chart::new(
+        format!("Torque–angle loop{after}"),
+        "steering-wheel angle (deg, + anticlockwise)",
+        "torque (N·m, + anticlockwise)",
+    )
+    .line("driver torque", xy(th_loop, tq_loop));
+    // A run into the locks: the torque against the end stops (≈ 170 N·m) flattens the steering
+    // itself (≈ 1 N·m) onto the axis, so a second panel shows the samples with both wheels
+    // clear of the stops, broken where the wheels are at them.
+    let clear_below = run.summary.lock_angle_deg - LOCK_CLEARANCE_DEG;
+    let reached = run
+        .summary
+        .max_wheel_angle_deg
+        .iter()
+        .any(|a| *a > clear_below);
+    if reached {
+        let (wl, wr) = (
+            &col("wheel_left_deg")[skip..],
+            &col("wheel_right_deg")[skip..],
+        );
+        let clear: Vec<(f64, f64)> = (0..th_loop.len().min(tq_loop.len()))
+            .map(|i| {
+                if wl[i].abs() < clear_below && wr[i].abs() < clear_below {
+                    (th_loop[i], tq_loop[i])
+                } else {
+                    (f64::NAN, f64::NAN)
+                }
+            })
+            .collect();
+        let travel = hydrosteer_plot::Chart::new(
+            format!(
+                "Steering clear of the locks (both wheels within ±{clear_below:.1}°, stops at {:.1}°)",
+                run.summary.lock_angle_deg
+            ),
             "steering-wheel angle (deg, + anticlockwise)",
             "torque (N·m, + anticlockwise)",
         )
-        .line("driver torque", xy(th_loop, tq_loop)),
-    )
-    .map_err(|e| plot_err(&p, e))?;
+        .line("driver torque", clear);
+        hydrosteer_plot::write_panels(&p, &[whole, travel], 1).map_err(|e| plot_err(&p, e))?;
+    } else {
+        hydrosteer_plot::write_chart(&p, &whole).map_err(|e| plot_err(&p, e))?;
+    }
     if let Some(b) = baseline_peak {
         let p = tmp.path().join("loop_normalised.svg");
         hydrosteer_plot::write_chart(
