@@ -325,6 +325,12 @@ fn report_files_and_plots_from_synthetic_runs() {
     );
     assert_eq!(csv.lines().count(), 1 + 3 + 1);
     assert!(csv.contains("error: solver failed"));
+    // the overlay and, below it, each variant's difference from the baseline
+    let svg = std::fs::read_to_string(out.join("loops.svg")).unwrap();
+    assert!(
+        svg.contains("difference from the baseline"),
+        "one panel only"
+    );
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
     assert!(
         summary.contains("v002 neutral = 4 deg") && summary.contains("%"),

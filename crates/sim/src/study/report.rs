@@ -236,6 +236,55 @@ pub fn loops_chart(title: &str, records: &[RunRecord]) -> hydrosteer_plot::Chart
     chart
 }
 
+/// Each variant's torque minus the baseline's at the same time, over the baseline's peak,
+/// against time from the baseline's first reversal: loops that lie on one another in the
+/// overlay (an LS-T interval, a relief setting) still show how and where they differ. `None`
+/// without a baseline or without another record.
+pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart> {
+    let base = records.iter().find(|r| r.id == "v000")?;
+    let others: Vec<&RunRecord> = records.iter().filter(|r| r.id != "v000").collect();
+    if others.is_empty() || base.series.time_s.len() < 2 {
+        return None;
+    }
+    let peak = Some(base.metrics.peak_torque_Nm)
+        .filter(|p| p.is_finite() && *p > 0.0)
+        .unwrap_or(1.0);
+    let (tb, qb) = (&base.series.time_s, &base.series.sw_torque_nm);
+    let t0 = tb[super::metrics::first_reversal(&base.series.sw_angle_deg).min(tb.len() - 1)];
+    let baseline_at = |t: f64| -> Option<f64> {
+        let i = tb.partition_point(|x| *x < t);
+        if i == 0 {
+            return (t == tb[0]).then_some(qb[0]);
+        }
+        if i >= tb.len() {
+            return None;
+        }
+        let f = (t - tb[i - 1]) / (tb[i] - tb[i - 1]);
+        Some(qb[i - 1] + f * (qb[i] - qb[i - 1]))
+    };
+    // the baseline's zero line first, so that every variant keeps its colour of the overlay
+    let t_end = *tb.last().expect("two samples or more");
+    let mut chart = hydrosteer_plot::Chart::new(
+        "difference from the baseline",
+        "time (s)",
+        "(torque − baseline torque) / baseline peak (-)",
+    )
+    .dashed_line("baseline", vec![(t0, 0.0), (t_end, 0.0)]);
+    for r in others {
+        let s = &r.series;
+        let stride = (s.time_s.len() / 3000).max(1);
+        let pts: Vec<(f64, f64)> = (0..s.time_s.len())
+            .step_by(stride)
+            .filter(|&i| s.time_s[i] >= t0)
+            .filter_map(|i| {
+                baseline_at(s.time_s[i]).map(|b| (s.time_s[i], (s.sw_torque_nm[i] - b) / peak))
+            })
+            .collect();
+        chart = chart.line(r.name.clone(), pts);
+    }
+    Some(chart)
+}
+
 /// Write `metrics.csv`, `summary.txt`, `loops.svg`, `loops.png` into `out`.
 pub fn write_report(
     out: &Path,
@@ -261,10 +310,11 @@ pub fn write_report(
                 records.len() + failures.len()
             )
         };
-        let chart = loops_chart(&title, records);
+        let mut charts = vec![loops_chart(&title, records)];
+        charts.extend(differences_chart(records));
         for ext in ["svg", "png"] {
             let p = out.join(format!("loops.{ext}"));
-            hydrosteer_plot::write_chart(&p, &chart).map_err(|e| SimError::Output {
+            hydrosteer_plot::write_panels(&p, &charts, 1).map_err(|e| SimError::Output {
                 path: p.clone(),
                 message: e.to_string(),
             })?;
@@ -272,4 +322,64 @@ pub fn write_report(
         }
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::metrics::StudyMetrics;
+    use crate::study::record::LoopSeries;
+
+    fn record(id: &str, shift_nm: f64, dt: f64) -> RunRecord {
+        let time_s: Vec<f64> = (0..=400).map(|i| i as f64 * dt).collect();
+        let sw_angle_deg: Vec<f64> = time_s.iter().map(|t| 60.0 * (1.5 * t).sin()).collect();
+        let sw_torque_nm: Vec<f64> = time_s
+            .iter()
+            .map(|t| 2.0 * (1.5 * t).cos().signum() + shift_nm)
+            .collect();
+        let metrics = StudyMetrics::from_series(&time_s, &sw_angle_deg, &sw_torque_nm, 0.0);
+        RunRecord {
+            id: id.into(),
+            name: format!("{id} name"),
+            labels: Vec::new(),
+            key: String::new(),
+            metrics,
+            summary: serde_json::Value::Null,
+            series: LoopSeries {
+                time_s,
+                sw_angle_deg,
+                sw_torque_nm,
+            },
+        }
+    }
+
+    #[test]
+    fn differences_by_hand() {
+        // a variant 0.1 N·m above the baseline, sampled twice as often: 0.1 / peak everywhere,
+        // from the baseline's first reversal (π/3 s) to the baseline's last sample
+        let base = record("v000", 0.0, 0.01);
+        let peak = base.metrics.peak_torque_Nm;
+        let v = record("v001", 0.1, 0.005);
+        let chart = differences_chart(&[base.clone(), v]).unwrap();
+        assert_eq!(chart.series[0].label, "baseline");
+        let pts = &chart.series[1].points;
+        assert!(!pts.is_empty());
+        let first = pts.first().unwrap().0;
+        assert!(
+            (first - std::f64::consts::FRAC_PI_3).abs() < 0.02,
+            "{first}"
+        );
+        assert!(pts.last().unwrap().0 <= 4.0 + 1e-12);
+        // away from the baseline's switching instants, where interpolation cuts a corner
+        let steady = pts
+            .iter()
+            .filter(|(t, _)| ((1.5 * t).cos()).abs() > 0.05)
+            .map(|p| p.1)
+            .collect::<Vec<_>>();
+        assert!(steady.len() > 100);
+        for d in steady {
+            assert!((d - 0.1 / peak).abs() < 1e-12, "{d}");
+        }
+        assert!(differences_chart(std::slice::from_ref(&base)).is_none());
+    }
 }
