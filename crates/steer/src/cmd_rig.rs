@@ -188,6 +188,62 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
     (by_time, by_angle)
 }
 
+/// Per speed, each relief's torque minus the lowest relief's at the same time (linear
+/// interpolation on the lowest's samples, none past its end): the torque curves of the reliefs
+/// lie on one another in `torque_vs_time.svg`, so their differences get a picture of their own.
+/// A speed with one relief gets no panel.
+fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec<Chart> {
+    let torque = |r: &RunResult| -> Vec<(f64, f64)> {
+        r.times
+            .iter()
+            .zip(&r.states)
+            .map(|(t, x)| (*t, r.system.diagnostics(x, *t).driver_torque))
+            .collect()
+    };
+    let mut charts = Vec::new();
+    for &speed in speeds {
+        let mut runs: Vec<&RunResult> = results
+            .iter()
+            .map(|(r, _)| r)
+            .filter(|r| r.case.speed == speed)
+            .collect();
+        runs.sort_by(|a, b| a.case.relief.total_cmp(&b.case.relief));
+        let Some((low, rest)) = runs.split_first() else {
+            continue;
+        };
+        if rest.is_empty() {
+            continue;
+        }
+        let base = torque(low);
+        let at = |t: f64| -> Option<f64> {
+            let i = base.partition_point(|p| p.0 < t);
+            if i == 0 {
+                return base.first().filter(|p| p.0 == t).map(|p| p.1);
+            }
+            let (a, b) = (base[i - 1], *base.get(i)?);
+            Some(a.1 + (t - a.0) / (b.0 - a.0) * (b.1 - a.1))
+        };
+        let mut c = Chart::new(
+            format!(
+                "{} rpm: torque minus the {} bar run's",
+                fmt_num(speed * RPM),
+                fmt_num(low.case.relief / 1e5)
+            ),
+            "time (s)",
+            "torque difference (N·m)",
+        );
+        for r in rest {
+            let pts = torque(r)
+                .into_iter()
+                .filter_map(|(t, q)| at(t).map(|b| (t, q - b)))
+                .collect();
+            c = c.line(format!("{} bar", fmt_num(r.case.relief / 1e5)), pts);
+        }
+        charts.push(c);
+    }
+    charts
+}
+
 /// `steer rig RUN --out DIR [--jobs N]`.
 pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), String> {
     let rig = Rig::load(run_file).map_err(|e| e.to_string())?;
@@ -215,6 +271,12 @@ pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), Strin
     write_panels(&out.join("torque_vs_time.svg"), &by_time, cols).map_err(|e| e.to_string())?;
     write_panels(&out.join("torque_vs_angle.svg"), &by_angle, cols).map_err(|e| e.to_string())?;
     write_panels(&out.join("torque_vs_angle.png"), &by_angle, cols).map_err(|e| e.to_string())?;
+    let differences = torque_difference_charts(&results, &rig.speeds);
+    if !differences.is_empty() {
+        let cols = differences.len().min(2);
+        write_panels(&out.join("torque_differences.svg"), &differences, cols)
+            .map_err(|e| e.to_string())?;
+    }
     let summary = serde_json::json!({
         "run_file": run_file.display().to_string(),
         "model": rig.model.path.display().to_string(),

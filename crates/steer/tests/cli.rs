@@ -106,6 +106,8 @@ fn small_rig_run_writes_csv_time_series_and_plots() {
     for f in ["torque_vs_time.svg", "torque_vs_angle.svg", "summary.json"] {
         assert!(dir.path().join("out").join(f).is_file(), "{f}");
     }
+    // one relief: nothing to take a difference from
+    assert!(!dir.path().join("out/torque_differences.svg").exists());
 }
 
 #[test]
@@ -334,6 +336,12 @@ fn close_conditions_get_time_series_files_of_their_own() {
             "relief_50bar_speed_50rpm.csv",
             "relief_50p4bar_speed_50rpm.csv"
         ]
+    );
+    // two reliefs at one speed: the 50.4 bar run's torque minus the 50 bar run's
+    let svg = std::fs::read_to_string(dir.path().join("out/torque_differences.svg")).unwrap();
+    assert!(
+        svg.contains("50 rpm: torque minus the 50 bar run") && svg.contains("50.4 bar"),
+        "{svg}"
     );
 }
 
