@@ -161,12 +161,28 @@ pub fn write_run_outputs(
             format!("{} ({})", c.column(), c.unit()),
         )
         .dashed_line("measured", measured);
-        let mut res_t = Chart::new("residual (model − measured)", "time (s)", c.unit());
+        // The residual panels start with the measured line's zero, dashed like it above, so
+        // that every model keeps its colour of the top panel and zero is drawn.
+        let res_label = format!("{} residual, model − measured ({})", c.column(), c.unit());
+        let span = |xs: &mut dyn Iterator<Item = f64>| {
+            xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+        };
+        let (t0, t1) = span(&mut ks.iter().map(|&k| t[labels[k].sample]));
+        let (a0, a1) = span(&mut ks.iter().map(|&k| angle[labels[k].sample]));
+        let mut res_t = Chart::new(
+            format!("{} {c}: residual against time", run.name),
+            "time (s)",
+            res_label.as_str(),
+        )
+        .dashed_line("measured", vec![(t0, 0.0), (t1, 0.0)]);
         let mut res_a = Chart::new(
-            "residual against angle",
+            format!("{} {c}: residual against steering-wheel angle", run.name),
             "steering-wheel angle (deg)",
-            c.unit(),
-        );
+            res_label.as_str(),
+        )
+        .dashed_line("measured", vec![(a0, 0.0), (a1, 0.0)]);
         for (name, sim) in series {
             main = main.line(
                 *name,
