@@ -49,7 +49,7 @@ pub struct Chart {
     /// The lines.
     pub series: Vec<Series>,
     /// The vertical axis reaches zero: for a quantity whose size, not only its ripple, is the
-    /// point (a displacement rate of 9.5 ± 0.1 mm³/rad otherwise fills the panel with ripple).
+    /// point (a displacement rate of 9500 ± 200 mm³/rad otherwise fills the panel with ripple).
     pub y_from_zero: bool,
 }
 
@@ -201,7 +201,21 @@ impl Corner {
 /// (estimated from the labels' length and number against a 900 × 560 panel) holds the fewest
 /// points of the series, each segment sampled at eight points so that a sparse line crossing
 /// the box counts too. Ties keep the first of upper right, upper left, lower right, lower left.
-fn legend_corner(chart: &Chart, ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) -> Corner {
+fn legend_corner(chart: &Chart, bounds: ((f64, f64), (f64, f64))) -> Corner {
+    let count = legend_counts(chart, bounds);
+    let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
+    CORNERS[best]
+}
+
+const CORNERS: [Corner; 4] = [
+    Corner::UpperRight,
+    Corner::UpperLeft,
+    Corner::LowerRight,
+    Corner::LowerLeft,
+];
+
+/// Line points (segments sampled) inside the legend's box at each of [`CORNERS`].
+fn legend_counts(chart: &Chart, ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) -> [usize; 4] {
     let labels: Vec<&str> = chart
         .series
         .iter()
@@ -216,12 +230,6 @@ fn legend_corner(chart: &Chart, ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) 
         (x1 - x0).max(f64::MIN_POSITIVE),
         (y1 - y0).max(f64::MIN_POSITIVE),
     );
-    let corners = [
-        Corner::UpperRight,
-        Corner::UpperLeft,
-        Corner::LowerRight,
-        Corner::LowerLeft,
-    ];
     let inside = |c: Corner, u: f64, v: f64| match c {
         Corner::UpperRight => u > 1.0 - w && v > 1.0 - h,
         Corner::UpperLeft => u < w && v > 1.0 - h,
@@ -229,33 +237,33 @@ fn legend_corner(chart: &Chart, ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64))) 
         Corner::LowerLeft => u < w && v < h,
     };
     let mut count = [0usize; 4];
-    for s in &chart.series {
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|&(x, y)| ((x - x0) / sx, (y - y0) / sy))
-            .collect();
-        let mut add = |u: f64, v: f64| {
-            for (k, c) in corners.iter().enumerate() {
-                count[k] += usize::from(inside(*c, u, v));
-            }
-        };
-        if let Some(&(u, v)) = pts.first() {
-            add(u, v);
+    let mut add = |u: f64, v: f64| {
+        for (k, c) in CORNERS.iter().enumerate() {
+            count[k] += usize::from(inside(*c, u, v));
         }
-        for p in pts.windows(2) {
-            for j in 1..=8 {
-                let f = j as f64 / 8.0;
-                add(
-                    p[0].0 + f * (p[1].0 - p[0].0),
-                    p[0].1 + f * (p[1].1 - p[0].1),
-                );
+    };
+    for s in &chart.series {
+        // a non-finite point breaks the line (as `draw` draws it): no segment across the gap
+        let mut prev: Option<(f64, f64)> = None;
+        for &(x, y) in &s.points {
+            if !(x.is_finite() && y.is_finite()) {
+                prev = None;
+                continue;
             }
+            let (u, v) = ((x - x0) / sx, (y - y0) / sy);
+            match prev {
+                None => add(u, v),
+                Some((pu, pv)) => {
+                    for j in 1..=8 {
+                        let f = j as f64 / 8.0;
+                        add(pu + f * (u - pu), pv + f * (v - pv));
+                    }
+                }
+            }
+            prev = Some((u, v));
         }
     }
-    let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
-    corners[best]
+    count
 }
 
 fn draw<DB: DrawingBackend>(
@@ -467,6 +475,35 @@ mod tests {
         );
         let b = top.bounds().unwrap();
         assert_eq!(legend_corner(&top, b), Corner::LowerRight);
+        // A gap (non-finite point) is not drawn, so it hides nothing: a line broken by one
+        // counts as its two pieces, not as the line joined across the gap. Ten 60-character
+        // labels make the box 57 % × 41 % of the plot, so the join from (0.3, 1) to (1, 0.3)
+        // crosses the upper-right box while both pieces stay out of it.
+        let label = |k: usize| format!("{k}{}", "x".repeat(59));
+        let with_labels = |mut c: Chart, from: usize| {
+            for k in from..10 {
+                c = c.line(label(k), Vec::new());
+            }
+            c
+        };
+        let pieces = [vec![(0.0, 1.0), (0.3, 1.0)], vec![(1.0, 0.3), (1.0, 0.0)]];
+        let mut gap = pieces[0].clone();
+        gap.push((f64::NAN, f64::NAN));
+        gap.extend(&pieces[1]);
+        let joined: Vec<(f64, f64)> = gap.iter().copied().filter(|p| p.0.is_finite()).collect();
+        let one =
+            |pts: Vec<(f64, f64)>| with_labels(Chart::new("g", "x", "y").line(label(0), pts), 1);
+        let two = with_labels(
+            Chart::new("g", "x", "y")
+                .line(label(0), pieces[0].clone())
+                .line(label(1), pieces[1].clone()),
+            2,
+        );
+        let b = one(joined.clone()).bounds().unwrap();
+        let (counted_gap, counted_two) = (legend_counts(&one(gap), b), legend_counts(&two, b));
+        assert_eq!(counted_gap, counted_two);
+        assert_eq!(counted_two[0], 0, "{counted_two:?}");
+        assert!(legend_counts(&one(joined), b)[0] > 0);
     }
 
     #[test]

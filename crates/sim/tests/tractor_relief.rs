@@ -53,7 +53,7 @@ fn line_relief_bounds_the_pressure_past_the_locks() {
     assert!(p_with > relief.cracking / 1e5 - 5.0, "{p_with} bar");
     assert!(p_without > bound + 20.0, "{p_without} bar");
     // the loop picture of a run into the locks has a second panel with the wheels clear of
-    // them, where the steering torque (≈ 1 N·m) is not flattened by the ≈ 170 N·m at the stops
+    // them, where the steering torque (≈ 1 N·m) is not flattened by the ≈ 160 N·m at the stops
     assert!(with.summary.max_wheel_angle_deg[0] > with.summary.lock_angle_deg - 0.5);
     let dir = tempfile::tempdir().unwrap();
     hydrosteer_sim::vehicle::run::write_outputs(&with, dir.path(), None).unwrap();

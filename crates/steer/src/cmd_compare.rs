@@ -176,13 +176,13 @@ pub fn write_run_outputs(
             "time (s)",
             res_label.as_str(),
         )
-        .dashed_line("measured", vec![(t0, 0.0), (t1, 0.0)]);
+        .dashed_line("zero (measured)", vec![(t0, 0.0), (t1, 0.0)]);
         let mut res_a = Chart::new(
             format!("{} {c}: residual against steering-wheel angle", run.name),
             "steering-wheel angle (deg)",
             res_label.as_str(),
         )
-        .dashed_line("measured", vec![(a0, 0.0), (a1, 0.0)]);
+        .dashed_line("zero (measured)", vec![(a0, 0.0), (a1, 0.0)]);
         for (name, sim) in series {
             main = main.line(
                 *name,

@@ -168,12 +168,7 @@ pub fn run(args: Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let diff = table_diff(&ta, &tb);
     written.extend(write_table_diff(&args.out, &ta, &tb, &diff).map_err(|e| e.to_string())?);
-    let same = diff.connections.iter().filter(|c| c.identical()).count();
-    match (same, diff.connections.len()) {
-        (s, n) if s == n => say!("flow-area tables: identical ({n} connections)"),
-        (0, _) => {}
-        (s, _) => say!("flow-area tables: {s} connections identical"),
-    }
+    say!("flow-area tables: {}", diff.identical_summary());
     for name in &diff.only_in_a {
         say!("{name:>6}: only in A's table");
     }

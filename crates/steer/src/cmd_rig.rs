@@ -191,7 +191,8 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
 /// Per speed, each relief's torque minus the lowest relief's at the same time (linear
 /// interpolation on the lowest's samples, none past its end): the torque curves of the reliefs
 /// lie on one another in `torque_vs_time.svg`, so their differences get a picture of their own.
-/// A speed with one relief gets no panel.
+/// The lines come in the order (and so the colours) of `torque_vs_time.svg`, the lowest
+/// relief's as a dashed zero. A speed with one relief gets no panel.
 fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec<Chart> {
     let torque = |r: &RunResult| -> Vec<(f64, f64)> {
         r.times
@@ -202,19 +203,25 @@ fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec
     };
     let mut charts = Vec::new();
     for &speed in speeds {
-        let mut runs: Vec<&RunResult> = results
+        let runs: Vec<&RunResult> = results
             .iter()
             .map(|(r, _)| r)
             .filter(|r| r.case.speed == speed)
             .collect();
-        runs.sort_by(|a, b| a.case.relief.total_cmp(&b.case.relief));
-        let Some((low, rest)) = runs.split_first() else {
+        let Some(low) = runs
+            .iter()
+            .copied()
+            .min_by(|a, b| a.case.relief.total_cmp(&b.case.relief))
+        else {
             continue;
         };
-        if rest.is_empty() {
+        if runs.len() < 2 {
             continue;
         }
         let base = torque(low);
+        if base.is_empty() {
+            continue;
+        }
         let at = |t: f64| -> Option<f64> {
             let i = base.partition_point(|p| p.0 < t);
             if i == 0 {
@@ -232,12 +239,18 @@ fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec
             "time (s)",
             "torque difference (N·m)",
         );
-        for r in rest {
-            let pts = torque(r)
-                .into_iter()
-                .filter_map(|(t, q)| at(t).map(|b| (t, q - b)))
-                .collect();
-            c = c.line(format!("{} bar", fmt_num(r.case.relief / 1e5)), pts);
+        for r in runs {
+            let label = format!("{} bar", fmt_num(r.case.relief / 1e5));
+            c = if std::ptr::eq(r, low) {
+                let (t0, t1) = (base[0].0, base[base.len() - 1].0);
+                c.dashed_line(format!("{label} (reference)"), vec![(t0, 0.0), (t1, 0.0)])
+            } else {
+                let pts = torque(r)
+                    .into_iter()
+                    .filter_map(|(t, q)| at(t).map(|b| (t, q - b)))
+                    .collect();
+                c.line(label, pts)
+            };
         }
         charts.push(c);
     }
@@ -272,10 +285,21 @@ pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), Strin
     write_panels(&out.join("torque_vs_angle.svg"), &by_angle, cols).map_err(|e| e.to_string())?;
     write_panels(&out.join("torque_vs_angle.png"), &by_angle, cols).map_err(|e| e.to_string())?;
     let differences = torque_difference_charts(&results, &rig.speeds);
-    if !differences.is_empty() {
+    let diff_path = out.join("torque_differences.svg");
+    if differences.is_empty() {
+        // one relief per speed: a picture left from an earlier run into this folder would
+        // pass for this one's
+        if diff_path.exists() {
+            std::fs::remove_file(&diff_path).map_err(|e| {
+                format!(
+                    "{}: cannot remove the stale picture: {e}",
+                    diff_path.display()
+                )
+            })?;
+        }
+    } else {
         let cols = differences.len().min(2);
-        write_panels(&out.join("torque_differences.svg"), &differences, cols)
-            .map_err(|e| e.to_string())?;
+        write_panels(&diff_path, &differences, cols).map_err(|e| e.to_string())?;
     }
     let summary = serde_json::json!({
         "run_file": run_file.display().to_string(),

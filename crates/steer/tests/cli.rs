@@ -79,6 +79,9 @@ fn rejects_edit(file: &str, from: &str, to: &str, needles: &[&str]) {
 #[test]
 fn small_rig_run_writes_csv_time_series_and_plots() {
     let dir = tree();
+    // a difference picture left in the folder by an earlier run with two reliefs
+    std::fs::create_dir_all(dir.path().join("out")).unwrap();
+    std::fs::write(dir.path().join("out/torque_differences.svg"), "<svg/>").unwrap();
     let (ok, err) = steer(&["rig", "sim/rig/small.toml", "--out", "out"], dir.path());
     assert!(ok, "{err}");
     let csv = std::fs::read_to_string(dir.path().join("out/rig.csv")).unwrap();
@@ -106,7 +109,7 @@ fn small_rig_run_writes_csv_time_series_and_plots() {
     for f in ["torque_vs_time.svg", "torque_vs_angle.svg", "summary.json"] {
         assert!(dir.path().join("out").join(f).is_file(), "{f}");
     }
-    // one relief: nothing to take a difference from
+    // one relief: nothing to take a difference from, and the stale picture is gone
     assert!(!dir.path().join("out/torque_differences.svg").exists());
 }
 
@@ -340,7 +343,9 @@ fn close_conditions_get_time_series_files_of_their_own() {
     // two reliefs at one speed: the 50.4 bar run's torque minus the 50 bar run's
     let svg = std::fs::read_to_string(dir.path().join("out/torque_differences.svg")).unwrap();
     assert!(
-        svg.contains("50 rpm: torque minus the 50 bar run") && svg.contains("50.4 bar"),
+        svg.contains("50 rpm: torque minus the 50 bar run")
+            && svg.contains("50 bar (reference)")
+            && svg.contains("50.4 bar"),
         "{svg}"
     );
 }

@@ -49,6 +49,33 @@ impl ConnectionDiff {
     }
 }
 
+/// `n connection(s)` with the plural right.
+fn connections(n: usize) -> String {
+    format!("{n} connection{}", if n == 1 { "" } else { "s" })
+}
+
+impl TableDiff {
+    /// One line on how alike the two tables are: `identical (14 connections)`, `all 13
+    /// common connections identical, 1 connection in one table only`, `12 of 14 connections
+    /// identical`, `no connection in common`.
+    pub fn identical_summary(&self) -> String {
+        let n = self.connections.len();
+        let same = self.connections.iter().filter(|c| c.identical()).count();
+        let alone = self.only_in_a.len() + self.only_in_b.len();
+        let only = if alone > 0 {
+            format!(", {} in one table only", connections(alone))
+        } else {
+            String::new()
+        };
+        match (n, same) {
+            (0, _) => format!("no connection in common{only}"),
+            (n, s) if s == n && alone == 0 => format!("identical ({})", connections(n)),
+            (n, s) if s == n => format!("all {} in common identical{only}", connections(n)),
+            (n, s) => format!("{s} of {} identical{only}", connections(n)),
+        }
+    }
+}
+
 /// Two valve tables compared.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableDiff {
@@ -162,24 +189,32 @@ pub fn write_table_diff(
         &(serde_json::to_string_pretty(diff).expect("json") + "\n"),
     )?;
     written.push(p);
-    // Each panel says in its title whether the curves differ and by how much, and draws
-    // B − A: a shift of a few hundredths of a degree is invisible between two 20 mm² curves.
+    // A row per connection: A and B, titled with whether they differ and by how much, and
+    // beside it B − A on its own axis, because a shift of a few hundredths of a degree is a
+    // fraction of a millimetre squared, invisible on the axis of two 20 mm² curves.
     let charts: Vec<hydrosteer_plot::Chart> = diff
         .connections
         .iter()
         .zip(&cols)
-        .map(|(d, (ya, yb))| {
+        .flat_map(|(d, (ya, yb))| {
             let pts = |y: &[f64]| a.angles().iter().copied().zip(y.iter().copied()).collect();
             let dy: Vec<f64> = yb.iter().zip(ya).map(|(q, p)| q - p).collect();
-            hydrosteer_plot::Chart::new(d.title(), "relative angle (deg)", "area (mm²)")
-                .line("A", pts(ya))
-                .dashed_line("B", pts(yb))
-                .line("B − A", pts(&dy))
+            [
+                hydrosteer_plot::Chart::new(d.title(), "relative angle (deg)", "area (mm²)")
+                    .line("A", pts(ya))
+                    .dashed_line("B", pts(yb)),
+                hydrosteer_plot::Chart::new(
+                    format!("{}: B − A", d.connection),
+                    "relative angle (deg)",
+                    "area difference B − A (mm²)",
+                )
+                .line("B − A", pts(&dy)),
+            ]
         })
         .collect();
     if !charts.is_empty() {
         let p = out.join("table_diff.svg");
-        hydrosteer_plot::write_panels(&p, &charts, 3).map_err(|e| SimError::Output {
+        hydrosteer_plot::write_panels(&p, &charts, 2).map_err(|e| SimError::Output {
             path: p.clone(),
             message: e.to_string(),
         })?;
@@ -363,12 +398,30 @@ mod tests {
         let same = table_diff(&ta, &ta);
         assert!(same.connections[0].identical());
         assert_eq!(same.connections[0].title(), "L-T: identical");
+        assert_eq!(same.identical_summary(), "identical (1 connection)");
+        assert_eq!(diff.identical_summary(), "0 of 1 connection identical");
+        let mut alone = same.clone();
+        alone.only_in_b = vec!["LS-T".into()];
+        assert_eq!(
+            alone.identical_summary(),
+            "all 1 connection in common identical, 1 connection in one table only"
+        );
+        alone.connections.clear();
+        assert_eq!(
+            alone.identical_summary(),
+            "no connection in common, 1 connection in one table only"
+        );
         // the picture: one panel per connection with A, B and B − A
         let dir = tempfile::tempdir().unwrap();
         let written = write_table_diff(dir.path(), &ta, &tb, &diff).unwrap();
         let svg = std::fs::read_to_string(dir.path().join("table_diff.svg")).unwrap();
         assert_eq!(written.len(), 3);
-        assert!(svg.contains("B − A") && svg.contains("best shift"), "{svg}");
+        assert!(
+            svg.contains("L-T: B − A")
+                && svg.contains("area difference")
+                && svg.contains("best shift"),
+            "{svg}"
+        );
     }
 
     #[test]

@@ -212,18 +212,23 @@ pub fn normalised_loop(r: &RunRecord, peak: f64, max: usize) -> Vec<(f64, f64)> 
         .collect()
 }
 
+/// The baseline's peak torque to divide by and the axis unit that says so; without a baseline
+/// or a usable peak, 1 and N·m.
+fn scale(base: Option<&RunRecord>) -> (f64, &'static str) {
+    match base.map(|r| r.metrics.peak_torque_Nm) {
+        Some(p) if p.is_finite() && p > 0.0 => (p, "/ baseline peak (-)"),
+        _ => (1.0, "(N·m; no baseline peak)"),
+    }
+}
+
 /// The overlay chart of all loops, torque over the baseline's peak.
 pub fn loops_chart(title: &str, records: &[RunRecord]) -> hydrosteer_plot::Chart {
-    let peak = records
-        .iter()
-        .find(|r| r.id == "v000")
-        .map(|r| r.metrics.peak_torque_Nm)
-        .filter(|p| p.is_finite() && *p > 0.0)
-        .unwrap_or(1.0);
+    let base = records.iter().find(|r| r.id == "v000");
+    let (peak, unit) = scale(base);
     let mut chart = hydrosteer_plot::Chart::new(
         title,
         "steering-wheel angle (deg)",
-        "torque / baseline peak (-)",
+        format!("torque {unit}"),
     );
     for r in records {
         let pts = normalised_loop(r, peak, 3000);
@@ -246,9 +251,7 @@ pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart
     if others.is_empty() || base.series.time_s.len() < 2 {
         return None;
     }
-    let peak = Some(base.metrics.peak_torque_Nm)
-        .filter(|p| p.is_finite() && *p > 0.0)
-        .unwrap_or(1.0);
+    let (peak, unit) = scale(Some(base));
     let (tb, qb) = (&base.series.time_s, &base.series.sw_torque_nm);
     let t0 = tb[super::metrics::first_reversal(&base.series.sw_angle_deg).min(tb.len() - 1)];
     let baseline_at = |t: f64| -> Option<f64> {
@@ -267,7 +270,7 @@ pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart
     let mut chart = hydrosteer_plot::Chart::new(
         "difference from the baseline",
         "time (s)",
-        "(torque − baseline torque) / baseline peak (-)",
+        format!("(torque − baseline torque) {unit}"),
     )
     .dashed_line("baseline", vec![(t0, 0.0), (t_end, 0.0)]);
     for r in others {

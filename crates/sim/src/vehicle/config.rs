@@ -237,14 +237,15 @@ impl TractorConfig {
                 1e-4,
                 1.0,
             )?,
-            // Off by default (ls_pump.rs says why); ≈ 0.015 L/min/bar for a real pump.
+            // Off by default (ls_pump.rs says why); ≈ 0.015 L/min/bar for a real pump; at most
+            // 60 L/min/bar, which catches a unit slip.
             leakage: r.std(
                 &p.leakage,
                 "0 L/min/bar",
                 Kind::FlowGain,
                 "pump.leakage",
                 0.0,
-                1e-9,
+                1e-11,
             )?,
         };
         let pump_line = HydraulicVolume {

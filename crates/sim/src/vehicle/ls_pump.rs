@@ -19,7 +19,7 @@
 //!
 //! Why the leakage: without it a pump at zero stroke cannot lower its own delivery pressure.
 //! When the steering unit closed at a reversal, the pressure the compensator's lag had built
-//! stayed trapped in the pump line (113–130 bar for 0.4 s on the paper's sine, with no flow)
+//! stayed trapped in the pump line (24–53 bar, stand-by ≈ 21, for 0.4 s at each reversal of the paper's sine, with no flow)
 //! and was discharged into P when the next turn began. A real pump's case leakage, ≈ 3 % of
 //! its full flow at its cut-off (0.015 L/min/bar: 2.8 of 94.5 L/min at 190 bar), brings the
 //! line back to stand-by within ≈ 0.1 s (V / (B k) with the 100 cm³ line). It is off in the

@@ -717,7 +717,7 @@ pub fn write_outputs(
         "torque (N·m, + anticlockwise)",
     )
     .line("driver torque", xy(th_loop, tq_loop));
-    // A run into the locks: the torque against the end stops (≈ 170 N·m) flattens the steering
+    // A run into the locks: the torque against the end stops (≈ 160 N·m) flattens the steering
     // itself (≈ 1 N·m) onto the axis, so a second panel shows the samples with both wheels
     // clear of the stops, broken where the wheels are at them.
     let clear_below = run.summary.lock_angle_deg - LOCK_CLEARANCE_DEG;
@@ -727,19 +727,20 @@ pub fn write_outputs(
         .iter()
         .any(|a| *a > clear_below);
     if reached {
-        let (wl, wr) = (
-            &col("wheel_left_deg")[skip..],
-            &col("wheel_right_deg")[skip..],
-        );
-        let clear: Vec<(f64, f64)> = (0..th_loop.len().min(tq_loop.len()))
-            .map(|i| {
-                if wl[i].abs() < clear_below && wr[i].abs() < clear_below {
-                    (th_loop[i], tq_loop[i])
+        let from = |c: &'static str| col(c).get(skip..).unwrap_or(&[]);
+        let clear: Vec<(f64, f64)> = th_loop
+            .iter()
+            .zip(tq_loop)
+            .zip(from("wheel_left_deg").iter().zip(from("wheel_right_deg")))
+            .map(|((th, tq), (wl, wr))| {
+                if wl.abs() < clear_below && wr.abs() < clear_below {
+                    (*th, *tq)
                 } else {
                     (f64::NAN, f64::NAN)
                 }
             })
             .collect();
+        let finite = clear.iter().filter(|p| p.0.is_finite()).count();
         let travel = hydrosteer_plot::Chart::new(
             format!(
                 "Steering clear of the locks (both wheels within ±{clear_below:.1}°, stops at {:.1}°)",
@@ -749,7 +750,13 @@ pub fn write_outputs(
             "torque (N·m, + anticlockwise)",
         )
         .line("driver torque", clear);
-        hydrosteer_plot::write_panels(&p, &[whole, travel], 1).map_err(|e| plot_err(&p, e))?;
+        // a run that never leaves the stops has nothing to show there
+        let panels = if finite >= 2 {
+            vec![whole, travel]
+        } else {
+            vec![whole]
+        };
+        hydrosteer_plot::write_panels(&p, &panels, 1).map_err(|e| plot_err(&p, e))?;
     } else {
         hydrosteer_plot::write_chart(&p, &whole).map_err(|e| plot_err(&p, e))?;
     }
