@@ -19,15 +19,17 @@
 //!
 //! Why the leakage: without it a pump at zero stroke cannot lower its own delivery pressure.
 //! When the steering unit closed at a reversal, the pressure the compensator's lag had built
-//! stayed trapped in the pump line (24–53 bar, stand-by ≈ 21, for 0.4 s at each reversal of the paper's sine, with no flow)
-//! and was discharged into P when the next turn began. A real pump's case leakage, ≈ 3 % of
+//! stayed trapped in the pump line (24–53 bar against a stand-by of ≈ 21 bar, for 0.4 s at
+//! each reversal of the paper's sine, with no flow) and was discharged into P when the next
+//! turn began. A real pump's case leakage, ≈ 3 % of
 //! its full flow at its cut-off (0.015 L/min/bar: 2.8 of 94.5 L/min at 190 bar), brings the
 //! line back to stand-by within ≈ 0.1 s (V / (B k) with the 100 cm³ line). It is off in the
 //! shipped tractor: with it, the point symmetry of the sine's periodic loop went from 0.35 %
 //! to 1.45 % of the peak (0.42 % at 0.005, 0.25 % at 0.05 L/min/bar), through the phase of
 //! the pump line's ringing (±1.5 bar while steering, with or without leakage: a 30 ms swash
-//! plate on a 2 bar band against a 100 cm³ line is lightly damped), not through anything the
-//! leakage does by itself (docs/vehicle.md).
+//! plate on a 2 bar band against a 100 cm³ line is lightly damped; the load line's ≈ 16 Hz
+//! ringing reaches it through LS too), not through anything the leakage does by itself
+//! (docs/vehicle.md).
 
 use crate::real::{Real, smooth_step};
 
