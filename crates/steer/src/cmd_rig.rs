@@ -9,6 +9,7 @@ use hydrosteer_plot::{Chart, write_panels};
 use hydrosteer_sim::model::NODES;
 use hydrosteer_sim::output::write_text_atomic;
 use hydrosteer_sim::rig::{Case, Rig, RunResult};
+use hydrosteer_sim::study::valve_csv::interpolate;
 use hydrosteer_sim::system::idx;
 use rayon::prelude::*;
 
@@ -159,7 +160,26 @@ pub fn rig_csv(results: &[(RunResult, f64)]) -> String {
     s
 }
 
-fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, Vec<Chart>) {
+/// The driver torque (N·m) at every sample of every run, in the order of `results`: computed
+/// once for all the pictures.
+fn driver_torques(results: &[(RunResult, f64)]) -> Vec<Vec<f64>> {
+    results
+        .iter()
+        .map(|(r, _)| {
+            r.times
+                .iter()
+                .zip(&r.states)
+                .map(|(t, x)| r.system.diagnostics(x, *t).driver_torque)
+                .collect()
+        })
+        .collect()
+}
+
+fn torque_charts(
+    results: &[(RunResult, f64)],
+    torques: &[Vec<f64>],
+    speeds: &[f64],
+) -> (Vec<Chart>, Vec<Chart>) {
     let mut by_time = Vec::new();
     let mut by_angle = Vec::new();
     for &speed in speeds {
@@ -170,15 +190,19 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
             "steering-wheel angle (deg)",
             "steering-wheel torque (N·m)",
         );
-        for (r, _) in results.iter().filter(|(r, _)| r.case.speed == speed) {
+        for ((r, _), tq) in results
+            .iter()
+            .zip(torques)
+            .filter(|((r, _), _)| r.case.speed == speed)
+        {
             let label = format!("{} bar", fmt_num(r.case.relief / 1e5));
-            let mut pt = Vec::new();
-            let mut pa = Vec::new();
-            for (t, x) in r.times.iter().zip(&r.states) {
-                let d = r.system.diagnostics(x, *t);
-                pt.push((*t, d.driver_torque));
-                pa.push((x[idx::COLUMN_ANGLE].to_degrees(), d.driver_torque));
-            }
+            let pt = r.times.iter().copied().zip(tq.iter().copied()).collect();
+            let pa = r
+                .states
+                .iter()
+                .map(|x| x[idx::COLUMN_ANGLE].to_degrees())
+                .zip(tq.iter().copied())
+                .collect();
             ct = ct.line(label.clone(), pt);
             ca = ca.line(label, pa);
         }
@@ -193,43 +217,31 @@ fn torque_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> (Vec<Chart>, V
 /// lie on one another in `torque_vs_time.svg`, so their differences get a picture of their own.
 /// The lines come in the order (and so the colours) of `torque_vs_time.svg`, the lowest
 /// relief's as a dashed zero. A speed with one relief gets no panel.
-fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec<Chart> {
-    let torque = |r: &RunResult| -> Vec<(f64, f64)> {
-        r.times
-            .iter()
-            .zip(&r.states)
-            .map(|(t, x)| (*t, r.system.diagnostics(x, *t).driver_torque))
-            .collect()
-    };
+fn torque_difference_charts(
+    results: &[(RunResult, f64)],
+    torques: &[Vec<f64>],
+    speeds: &[f64],
+) -> Vec<Chart> {
     let mut charts = Vec::new();
     for &speed in speeds {
-        let runs: Vec<&RunResult> = results
+        let runs: Vec<(&RunResult, &[f64])> = results
             .iter()
-            .map(|(r, _)| r)
-            .filter(|r| r.case.speed == speed)
+            .zip(torques)
+            .filter(|((r, _), _)| r.case.speed == speed)
+            .map(|((r, _), tq)| (r, tq.as_slice()))
             .collect();
-        let Some(low) = runs
+        let Some(&(low, base)) = runs
             .iter()
-            .copied()
-            .min_by(|a, b| a.case.relief.total_cmp(&b.case.relief))
+            .min_by(|a, b| a.0.case.relief.total_cmp(&b.0.case.relief))
         else {
+            continue;
+        };
+        let (Some(&t0), Some(&t1)) = (low.times.first(), low.times.last()) else {
             continue;
         };
         if runs.len() < 2 {
             continue;
         }
-        let base = torque(low);
-        if base.is_empty() {
-            continue;
-        }
-        let at = |t: f64| -> Option<f64> {
-            let i = base.partition_point(|p| p.0 < t);
-            if i == 0 {
-                return base.first().filter(|p| p.0 == t).map(|p| p.1);
-            }
-            let (a, b) = (base[i - 1], *base.get(i)?);
-            Some(a.1 + (t - a.0) / (b.0 - a.0) * (b.1 - a.1))
-        };
         let mut c = Chart::new(
             format!(
                 "{} rpm: torque minus the {} bar run's",
@@ -239,15 +251,17 @@ fn torque_difference_charts(results: &[(RunResult, f64)], speeds: &[f64]) -> Vec
             "time (s)",
             "torque difference (N·m)",
         );
-        for r in runs {
+        for (r, tq) in runs {
             let label = format!("{} bar", fmt_num(r.case.relief / 1e5));
             c = if std::ptr::eq(r, low) {
-                let (t0, t1) = (base[0].0, base[base.len() - 1].0);
                 c.dashed_line(format!("{label} (reference)"), vec![(t0, 0.0), (t1, 0.0)])
             } else {
-                let pts = torque(r)
-                    .into_iter()
-                    .filter_map(|(t, q)| at(t).map(|b| (t, q - b)))
+                let pts = r
+                    .times
+                    .iter()
+                    .zip(tq)
+                    .filter(|(t, _)| (t0..=t1).contains(*t))
+                    .map(|(t, q)| (*t, q - interpolate(&low.times, base, *t)))
                     .collect();
                 c.line(label, pts)
             };
@@ -279,12 +293,13 @@ pub fn run(run_file: &Path, out: &Path, jobs: Option<usize>) -> Result<(), Strin
             &time_series_csv(r),
         )?;
     }
-    let (by_time, by_angle) = torque_charts(&results, &rig.speeds);
+    let torques = driver_torques(&results);
+    let (by_time, by_angle) = torque_charts(&results, &torques, &rig.speeds);
     let cols = by_time.len().min(2);
     write_panels(&out.join("torque_vs_time.svg"), &by_time, cols).map_err(|e| e.to_string())?;
     write_panels(&out.join("torque_vs_angle.svg"), &by_angle, cols).map_err(|e| e.to_string())?;
     write_panels(&out.join("torque_vs_angle.png"), &by_angle, cols).map_err(|e| e.to_string())?;
-    let differences = torque_difference_charts(&results, &rig.speeds);
+    let differences = torque_difference_charts(&results, &torques, &rig.speeds);
     let diff_path = out.join("torque_differences.svg");
     if differences.is_empty() {
         // one relief per speed: a picture left from an earlier run into this folder would

@@ -254,17 +254,6 @@ pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart
     let (peak, unit) = scale(Some(base));
     let (tb, qb) = (&base.series.time_s, &base.series.sw_torque_nm);
     let t0 = tb[super::metrics::first_reversal(&base.series.sw_angle_deg).min(tb.len() - 1)];
-    let baseline_at = |t: f64| -> Option<f64> {
-        let i = tb.partition_point(|x| *x < t);
-        if i == 0 {
-            return (t == tb[0]).then_some(qb[0]);
-        }
-        if i >= tb.len() {
-            return None;
-        }
-        let f = (t - tb[i - 1]) / (tb[i] - tb[i - 1]);
-        Some(qb[i - 1] + f * (qb[i] - qb[i - 1]))
-    };
     // the baseline's zero line first, so that every variant keeps its colour of the overlay
     let t_end = *tb.last().expect("two samples or more");
     let mut chart = hydrosteer_plot::Chart::new(
@@ -278,9 +267,10 @@ pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart
         let stride = (s.time_s.len() / 3000).max(1);
         let pts: Vec<(f64, f64)> = (0..s.time_s.len())
             .step_by(stride)
-            .filter(|&i| s.time_s[i] >= t0)
-            .filter_map(|i| {
-                baseline_at(s.time_s[i]).map(|b| (s.time_s[i], (s.sw_torque_nm[i] - b) / peak))
+            .filter(|&i| (t0..=t_end).contains(&s.time_s[i]))
+            .map(|i| {
+                let b = super::valve_csv::interpolate(tb, qb, s.time_s[i]);
+                (s.time_s[i], (s.sw_torque_nm[i] - b) / peak)
             })
             .collect();
         chart = chart.line(r.name.clone(), pts);
