@@ -4,6 +4,7 @@
 //! (title, axis labels, named series of points); [`write_chart`] and [`write_panels`] render
 //! it to a file whose extension (`.svg` or `.png`) picks the format. Text is drawn with the
 //! DejaVu Sans font shipped in `assets/`, so rendering needs no system font library.
+//! PNG text is drawn by [`png_text`], which mends plotters' bitmap glyph placement.
 //! Files are written atomically: a temporary file in the target folder, renamed when complete.
 #![warn(missing_docs)]
 
@@ -11,6 +12,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
+
+mod png_text;
 
 /// Why a chart could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -141,17 +144,14 @@ const COLOURS: [RGBColor; 10] = [
 ];
 
 const FONT: &str = "sans-serif";
+const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 fn register_font() {
     REGISTER.call_once(|| {
         // The font ships with the crate; failure would be a corrupt checkout, and a chart
         // without text is still drawn.
-        let _ = plotters::style::register_font(
-            FONT,
-            FontStyle::Normal,
-            include_bytes!("../assets/DejaVuSans.ttf"),
-        );
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
     });
 }
 
@@ -406,7 +406,9 @@ pub fn write_panels(path: &Path, charts: &[Chart], columns: usize) -> Result<(),
                 .tempfile_in(dir)
                 .map_err(|e| werr(&e))?;
             {
-                let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
+                let font = ab_glyph::FontRef::try_from_slice(FONT_BYTES).map_err(|e| werr(&e))?;
+                let backend = png_text::PngBackend::new(BitMapBackend::new(tmp.path(), size), font);
+                let root = backend.into_drawing_area();
                 root.fill(&WHITE).map_err(|e| werr(&e))?;
                 for (panel, chart) in root.split_evenly((rows, columns)).iter().zip(charts) {
                     draw(panel, chart, &name)?;
