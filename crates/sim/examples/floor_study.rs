@@ -280,7 +280,7 @@ fn main() {
                     channels: ch,
                     masked: Vec::new(),
                 },
-                relief,
+                setup: hydrosteer_sim::measurement::campaign::Setup::Rig { relief },
                 supply_flow: None,
                 oil_temperature: None,
                 held_out: false,

@@ -3,7 +3,7 @@
 //! C¹ (the PID would otherwise meet a velocity step).
 
 /// One constant-acceleration segment.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Segment {
     t0: f64,
     duration: f64,
@@ -13,7 +13,7 @@ struct Segment {
 }
 
 /// Wheel command as a list of segments.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
     segments: Vec<Segment>,
     /// Wheel speed at the constant part (rad/s).

@@ -134,7 +134,7 @@ fn summary_tables_and_campaign_files_are_checked() {
         .to_string();
     assert!(e.contains("line 3") && e.contains("repeats line 2"), "{e}");
 
-    // campaign: wrong unit, unknown key, missing setup, vehicle runs
+    // campaign: wrong unit, unknown key, missing setup, a vehicle run without a tractor
     let rig = common::repo().join("sim/campaigns/short_rig.toml");
     std::fs::write(
         dir.path().join("a.csv"),
@@ -156,7 +156,11 @@ fn summary_tables_and_campaign_files_are_checked() {
     let e = write(
         "[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nsetup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
     );
-    assert!(e.contains("vehicle runs are not supported"), "{e}");
+    // a vehicle run is supported, but needs the campaign's tractor (tests/measurement_vehicle.rs)
+    assert!(
+        e.contains("run[0].setup") && e.contains("needs the campaign's tractor"),
+        "{e}"
+    );
     let e = write(
         "[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\noil_temperature = \"45\"\n",
     );

@@ -4,21 +4,31 @@
 //! ```toml
 //! description = "rig, 2026-12-01"
 //! rig = "../rig/table1.toml"     # rig settings: relief-valve law, stroke for summary rows, solver
+//! tractor = "../models/tractor.toml"  # the vehicle of `setup = "vehicle"` runs (if any)
 //! missing = "error"              # or "mask" (default for every run; a run may override)
 //! [noise]                        # optional stated noise (1 σ); otherwise estimated from the data
 //! sw_torque_Nm = "0.02 N·m"
 //! [[run]]                        # a time series
 //! name = "100bar_10rpm"
 //! csv = "runs/100bar_10rpm.csv"
-//! setup = "rig"                  # only the test rig is supported
-//! relief = "100 bar"             # relief cracking pressure on L and R
+//! setup = "rig"                  # "rig" (default) or "vehicle"
+//! relief = "100 bar"             # rig: relief cracking pressure on L and R
 //! supply_flow = "20 L/min"       # optional: pump flow (default: the model's)
 //! oil_temperature = "45 °C"      # optional: recorded and reported
 //! held_out = false               # optional: kept out of fits, used to check them
+//! [[run]]                        # a road run: the campaign's tractor with the model as its unit
+//! name = "sine_30kmh"
+//! csv = "runs/sine_30kmh.csv"    # may carry wheel_angle_deg besides the unit's channels
+//! setup = "vehicle"
+//! vehicle_speed = "30 km/h"      # forward speed
+//! engine_speed = "2000 rpm"      # optional (default 2000 rpm): drives the LS pump
 //! [[summary]]                    # a summary table (paper Table 2 style)
 //! table = "table2.csv"
 //! torque_uncertainty = "0.01 N·m"  # 1 σ of each mean torque, or a share of each: "1 %"
 //! ```
+//!
+//! A campaign of vehicle runs only may leave out `rig`: its default model is then the
+//! tractor's `base`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -32,12 +42,15 @@ use crate::measurement::time_series::{self, Missing, TimeSeries};
 use crate::model::{Model, read_toml};
 use crate::rig::Rig;
 use crate::units::{Kind, Quantity, si_in};
+use crate::vehicle::config::TractorConfig;
+use crate::vehicle::run::RunOptions;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCampaign {
     description: Option<String>,
-    rig: String,
+    rig: Option<String>,
+    tractor: Option<String>,
     missing: Option<String>,
     noise: Option<BTreeMap<String, Quantity>>,
     #[serde(default)]
@@ -56,6 +69,7 @@ struct RawRun {
     supply_flow: Option<Quantity>,
     oil_temperature: Option<Quantity>,
     vehicle_speed: Option<Quantity>,
+    engine_speed: Option<Quantity>,
     missing: Option<String>,
     held_out: Option<bool>,
 }
@@ -71,6 +85,25 @@ struct RawSummary {
     held_out: Option<bool>,
 }
 
+/// Where a time series was measured.
+#[derive(Debug, Clone)]
+pub enum Setup {
+    /// On the test rig.
+    Rig {
+        /// Relief cracking pressure on L and R (Pa).
+        relief: f64,
+    },
+    /// On the road, with the campaign's tractor around the unit.
+    Vehicle {
+        /// Forward speed (m/s).
+        speed: f64,
+        /// Engine speed (rad/s), which drives the LS pump.
+        engine_speed: f64,
+        /// The tractor (the campaign's `tractor`).
+        tractor: Box<TractorConfig>,
+    },
+}
+
 /// One measured time series with its setup.
 #[derive(Debug, Clone)]
 pub struct Run {
@@ -78,14 +111,32 @@ pub struct Run {
     pub name: String,
     /// The data.
     pub data: TimeSeries,
-    /// Relief cracking pressure (Pa).
-    pub relief: f64,
+    /// Rig or road, with what each needs.
+    pub setup: Setup,
     /// Pump flow (m³/s), if stated.
     pub supply_flow: Option<f64>,
     /// Oil temperature (°C), if stated (recorded only: the model's viscosity is fixed).
     pub oil_temperature: Option<f64>,
     /// Kept out of fits.
     pub held_out: bool,
+}
+
+impl Run {
+    /// The rig's relief cracking pressure (Pa), for a rig run.
+    pub fn relief(&self) -> Option<f64> {
+        match self.setup {
+            Setup::Rig { relief } => Some(relief),
+            Setup::Vehicle { .. } => None,
+        }
+    }
+
+    /// Forward speed (m/s), for a vehicle run.
+    pub fn vehicle_speed(&self) -> Option<f64> {
+        match self.setup {
+            Setup::Vehicle { speed, .. } => Some(speed),
+            Setup::Rig { .. } => None,
+        }
+    }
 }
 
 /// The stated 1 σ of a summary table's mean torques: the same for every row, or a share of
@@ -148,8 +199,12 @@ pub struct Campaign {
     pub path: PathBuf,
     /// Free text.
     pub description: String,
-    /// Rig settings (its model is replaced by the one being compared).
+    /// Rig settings (its model is replaced by the one being compared). A campaign of vehicle
+    /// runs only that names no rig gets one with no matrix, the tractor's `base` as its model
+    /// and the tractor runs' solver settings.
     pub rig: Rig,
+    /// The tractor of the vehicle runs, if the campaign names one.
+    pub tractor: Option<TractorConfig>,
     /// Time-series runs.
     pub runs: Vec<Run>,
     /// Summary tables.
@@ -299,7 +354,9 @@ impl Campaign {
             })
         };
         for r in &self.runs {
-            check(r.relief, format!("run {:?}", r.name))?;
+            if let Some(relief) = r.relief() {
+                check(relief, format!("run {:?}", r.name))?;
+            }
         }
         for sm in &self.summaries {
             for (k, row) in sm.table.rows.iter().enumerate() {
@@ -314,7 +371,22 @@ impl Campaign {
         let raw: RawCampaign = read_toml(path)?;
         let f = path;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let rig = Rig::load(&dir.join(&raw.rig))?;
+        let tractor = raw
+            .tractor
+            .as_ref()
+            .map(|t| TractorConfig::load(&dir.join(t)))
+            .transpose()?;
+        let rig = match (&raw.rig, &tractor) {
+            (Some(r), _) => Rig::load(&dir.join(r))?,
+            (None, Some(t)) => vehicle_only_rig(t)?,
+            (None, None) => {
+                return Err(SimError::value(
+                    f,
+                    "rig",
+                    "missing: name the rig file of the rig runs (rig = \"../rig/table1.toml\"), or for a campaign of vehicle runs only the tractor (tractor = \"../models/tractor.toml\")",
+                ));
+            }
+        };
         let default_missing = missing_policy(&raw.missing, f, "missing")?.unwrap_or_default();
         let mut noise = BTreeMap::new();
         for (name, q) in raw.noise.iter().flatten() {
@@ -325,7 +397,7 @@ impl Campaign {
             let v = match ch {
                 Channel::SwTorque => si_in(q, Kind::Torque, f, &key, 0.0, 100.0)?,
                 Channel::Pressure(_) => si_in(q, Kind::Pressure, f, &key, 0.0, 1e7)? / 1e5,
-                Channel::SwAngle | Channel::ValveAngle => {
+                Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => {
                     si_in(q, Kind::Angle, f, &key, 0.0, 1.0)?.to_degrees()
                 }
                 Channel::SupplyFlow => si_in(q, Kind::Flow, f, &key, 0.0, 1e-2)? * 60_000.0,
@@ -361,50 +433,36 @@ impl Campaign {
         for (k, r) in raw.run.iter().enumerate() {
             let key = |s: &str| format!("run[{k}].{s}");
             unique(&r.name, &key("name"))?;
-            match r.setup.as_deref().unwrap_or("rig") {
-                "rig" => {}
-                "vehicle" => {
-                    return Err(SimError::value(
-                        f,
-                        &key("setup"),
-                        "vehicle runs are not supported yet: only test-rig campaigns (setup = \"rig\") can be compared",
-                    ));
-                }
+            let setup = match r.setup.as_deref().unwrap_or("rig") {
+                "rig" if raw.rig.is_none() => return Err(no_rig(f, &key("setup"))),
+                "rig" => rig_setup(r, f, &key)?,
+                "vehicle" => vehicle_setup(r, f, &key, tractor.as_ref())?,
                 o => {
                     return Err(SimError::value(
                         f,
                         &key("setup"),
-                        format!("`{o}` is not a setup; use \"rig\""),
+                        format!("`{o}` is not a setup; use \"rig\" or \"vehicle\""),
                     ));
                 }
-            }
-            if r.vehicle_speed.is_some() {
-                return Err(SimError::value(
-                    f,
-                    &key("vehicle_speed"),
-                    "a rig run has no vehicle speed",
-                ));
-            }
-            let relief = r.relief.as_ref().ok_or_else(|| {
-                SimError::value(
-                    f,
-                    &key("relief"),
-                    "missing: the rig's relief cracking pressure, e.g. \"100 bar\"",
-                )
-            })?;
+            };
             let missing =
                 missing_policy(&r.missing, f, &key("missing"))?.unwrap_or(default_missing);
+            let data = time_series::read(&dir.join(&r.csv), missing)?;
+            if let Setup::Rig { .. } = setup
+                && let Some(c) = data.channels.keys().find(|c| c.vehicle_only())
+            {
+                return Err(SimError::Table {
+                    path: data.path.clone(),
+                    message: format!(
+                        "column {c}: run {:?} is a rig run, and the rig has no road wheels; drop the column, or make the run setup = \"vehicle\"",
+                        r.name
+                    ),
+                });
+            }
             runs.push(Run {
                 name: r.name.clone(),
-                data: time_series::read(&dir.join(&r.csv), missing)?,
-                relief: si_in(
-                    relief,
-                    Kind::Pressure,
-                    f,
-                    &key("relief"),
-                    RELIEF_RANGE.0,
-                    RELIEF_RANGE.1,
-                )?,
+                data,
+                setup,
                 supply_flow: flow(&r.supply_flow, key("supply_flow"))?,
                 oil_temperature: r
                     .oil_temperature
@@ -417,6 +475,9 @@ impl Campaign {
         let mut summaries = Vec::new();
         for (k, s) in raw.summary.iter().enumerate() {
             let key = |x: &str| format!("summary[{k}].{x}");
+            if raw.rig.is_none() {
+                return Err(no_rig(f, &key("table")));
+            }
             let name = s.name.clone().unwrap_or_else(|| {
                 Path::new(&s.table)
                     .file_stem()
@@ -476,9 +537,118 @@ impl Campaign {
             path: path.to_path_buf(),
             description: raw.description.unwrap_or_default(),
             rig,
+            tractor,
             runs,
             summaries,
             noise,
         })
     }
+}
+
+/// A rig run or summary table in a campaign that names no rig file.
+fn no_rig(f: &Path, key: &str) -> SimError {
+    SimError::value(
+        f,
+        key,
+        "a rig run or summary table needs the campaign's rig file: add rig = \"../rig/table1.toml\" at the top of the campaign",
+    )
+}
+
+/// A rig run's setup: its relief, and none of a vehicle run's keys.
+fn rig_setup(r: &RawRun, f: &Path, key: &dyn Fn(&str) -> String) -> Result<Setup, SimError> {
+    for (k, v) in [
+        ("vehicle_speed", &r.vehicle_speed),
+        ("engine_speed", &r.engine_speed),
+    ] {
+        if v.is_some() {
+            return Err(SimError::value(
+                f,
+                &key(k),
+                "a rig run has no vehicle: leave the key out, or make the run setup = \"vehicle\"",
+            ));
+        }
+    }
+    let relief = r.relief.as_ref().ok_or_else(|| {
+        SimError::value(
+            f,
+            &key("relief"),
+            "missing: the rig's relief cracking pressure, e.g. \"100 bar\"",
+        )
+    })?;
+    Ok(Setup::Rig {
+        relief: si_in(
+            relief,
+            Kind::Pressure,
+            f,
+            &key("relief"),
+            RELIEF_RANGE.0,
+            RELIEF_RANGE.1,
+        )?,
+    })
+}
+
+/// A vehicle run's setup: its speeds and the campaign's tractor, and no rig relief.
+fn vehicle_setup(
+    r: &RawRun,
+    f: &Path,
+    key: &dyn Fn(&str) -> String,
+    tractor: Option<&TractorConfig>,
+) -> Result<Setup, SimError> {
+    let tractor = tractor.ok_or_else(|| {
+        SimError::value(
+            f,
+            &key("setup"),
+            "a vehicle run needs the campaign's tractor: add tractor = \"../models/tractor.toml\" at the top of the campaign",
+        )
+    })?;
+    if r.relief.is_some() {
+        return Err(SimError::value(
+            f,
+            &key("relief"),
+            "a vehicle run has no rig relief (its line reliefs are the tractor file's): leave the key out",
+        ));
+    }
+    let speed = r.vehicle_speed.as_ref().ok_or_else(|| {
+        SimError::value(
+            f,
+            &key("vehicle_speed"),
+            "missing: the forward speed of the run, e.g. \"30 km/h\"",
+        )
+    })?;
+    let engine_speed = match &r.engine_speed {
+        Some(q) => si_in(
+            q,
+            Kind::AngularSpeed,
+            f,
+            &key("engine_speed"),
+            0.0,
+            4000.0 * std::f64::consts::TAU / 60.0,
+        )?,
+        None => crate::vehicle::manoeuvre::DEFAULT_ENGINE_SPEED,
+    };
+    Ok(Setup::Vehicle {
+        // the manoeuvre files' range
+        speed: si_in(speed, Kind::Speed, f, &key("vehicle_speed"), 0.5, 20.0)?,
+        engine_speed,
+        tractor: Box::new(tractor.clone()),
+    })
+}
+
+/// The rig settings of a campaign of vehicle runs only: no matrix and no reliefs, the
+/// tractor's steering unit as the default model and the tractor runs' solver settings.
+fn vehicle_only_rig(tractor: &TractorConfig) -> Result<Rig, SimError> {
+    Ok(Rig {
+        path: tractor.path.clone(),
+        description: format!("no rig: the vehicle runs of {}", tractor.path.display()),
+        model: Model::load(&tractor.base)?,
+        relief_pressures: Vec::new(),
+        speeds: Vec::new(),
+        travel: std::f64::consts::TAU,
+        hold: 0.0,
+        blend: 0.05,
+        relief_gain: 0.0,
+        relief_width: 0.0,
+        solver: RunOptions::default().solver,
+        interval: 0.5f64.to_radians(),
+    })
 }

@@ -22,6 +22,9 @@ pub enum Channel {
     ValveAngle,
     /// Supply flow into P (L/min).
     SupplyFlow,
+    /// Road-wheel angle of a vehicle run (deg): the mean of the two steered wheels' angles,
+    /// positive steering left.
+    WheelAngle,
 }
 
 /// Nodes a pressure channel may name.
@@ -57,6 +60,7 @@ pub fn known_columns() -> Vec<String> {
         "sw_torque_Nm".to_string(),
         "valve_angle_deg".to_string(),
         "q_supply_L_min".to_string(),
+        "wheel_angle_deg".to_string(),
     ];
     v.extend(NODE_NAMES.iter().map(|(_, n)| format!("p_{n}_bar")));
     v
@@ -87,13 +91,14 @@ impl Channel {
             Channel::Pressure(n) => format!("p_{}_bar", node_name(*n)),
             Channel::ValveAngle => "valve_angle_deg".into(),
             Channel::SupplyFlow => "q_supply_L_min".into(),
+            Channel::WheelAngle => "wheel_angle_deg".into(),
         }
     }
 
     /// Unit as written in the column name, for reports.
     pub fn unit(&self) -> &'static str {
         match self {
-            Channel::SwAngle | Channel::ValveAngle => "deg",
+            Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => "deg",
             Channel::SwTorque => "N·m",
             Channel::Pressure(_) => "bar",
             Channel::SupplyFlow => "L/min",
@@ -108,6 +113,7 @@ impl Channel {
             Channel::SwTorque,
             Channel::ValveAngle,
             Channel::SupplyFlow,
+            Channel::WheelAngle,
         ]
         .into_iter()
         .chain(NODE_NAMES.iter().map(|(n, _)| Channel::Pressure(*n)));
@@ -137,7 +143,13 @@ impl Channel {
         Err(wrong.unwrap_or(NameError::Unknown))
     }
 
-    /// The simulated value of this channel, in the column's unit.
+    /// Whether the channel is measured on the road only (the rig has no road wheels).
+    pub fn vehicle_only(&self) -> bool {
+        matches!(self, Channel::WheelAngle)
+    }
+
+    /// The simulated value of this channel, in the column's unit (NaN for a vehicle channel
+    /// of a rig system, which campaigns refuse on loading).
     pub fn simulated(&self, system: &System, x: &[f64], d: &Diagnostics) -> f64 {
         let tank = system.model.tank.pressure;
         match self {
@@ -149,7 +161,17 @@ impl Channel {
             }
             Channel::ValveAngle => d.valve_angle.to_degrees(),
             Channel::SupplyFlow => d.q_supply * 60_000.0,
+            Channel::WheelAngle => system
+                .tractor_flows(x)
+                .map_or(f64::NAN, |f| f.delta_mean.to_degrees()),
         }
+    }
+}
+
+impl Node {
+    /// The model's name of the node ("P", "LS", …).
+    pub fn name(self) -> &'static str {
+        node_name(self)
     }
 }
 

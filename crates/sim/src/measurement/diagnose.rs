@@ -340,9 +340,8 @@ fn signature(labels: &[Label], d: &[f64]) -> String {
             }
         }
         *by_phase.entry(l.phase.label()).or_default() += x * x;
-        *by_relief
-            .entry(format!("{} bar", l.relief_bar))
-            .or_default() += x * x;
+        let (group, value) = l.condition();
+        *by_relief.entry(format!("{group} {value}")).or_default() += x * x;
         total += x * x;
     }
     let mean = |k: &str| {
@@ -371,7 +370,8 @@ fn signature(labels: &[Label], d: &[f64]) -> String {
         s += &format!("; most in phase {p}");
     }
     if let Some(r) = top(&reliefs) {
-        s += &format!("; most at relief {r}");
+        // "relief 100 bar" on the rig, "vehicle speed 30 km/h" on the road
+        s += &format!("; most at {r}");
     }
     s
 }
@@ -1178,6 +1178,7 @@ mod tests {
             phase: Phase::Steady,
             speed_rpm: 10.0,
             relief_bar,
+            vehicle_speed_km_h: f64::NAN,
             measured: 1.0,
             sigma: 0.01,
         };

@@ -70,7 +70,7 @@ pub fn error_table(
             ("direction", l.direction.label().to_string()),
             ("phase", l.phase.label().to_string()),
             ("speed", format!("{} rpm", l.speed_rpm)),
-            ("relief", format!("{} bar", l.relief_bar)),
+            l.condition(),
         ];
         for (g, v) in groups {
             let a = acc.entry((l.channel, g, v)).or_default();

@@ -48,12 +48,26 @@ pub struct Label {
     pub phase: Phase,
     /// Nominal wheel speed of the item (rpm, rounded).
     pub speed_rpm: f64,
-    /// Relief pressure of the item (bar).
+    /// Relief pressure of the item (bar; NaN for a vehicle run).
     pub relief_bar: f64,
+    /// Forward speed of a vehicle run (km/h; NaN on the rig).
+    pub vehicle_speed_km_h: f64,
     /// Measured value (column unit; summary rows: mean torque, clockwise negative).
     pub measured: f64,
     /// σ used to weight it.
     pub sigma: f64,
+}
+
+impl Label {
+    /// The item's operating condition as a report groups it: ("relief", "100 bar") on the
+    /// rig, ("vehicle speed", "30 km/h") on the road.
+    pub fn condition(&self) -> (&'static str, String) {
+        if self.vehicle_speed_km_h.is_finite() {
+            ("vehicle speed", format!("{} km/h", self.vehicle_speed_km_h))
+        } else {
+            ("relief", format!("{} bar", self.relief_bar))
+        }
+    }
 }
 
 /// A campaign prepared for repeated evaluation.
@@ -118,7 +132,7 @@ impl<'a> Evaluator<'a> {
             let floor = match c {
                 Channel::SwTorque => 1e-3,
                 Channel::Pressure(_) => 1e-2,
-                Channel::SwAngle | Channel::ValveAngle => 1e-3,
+                Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => 1e-3,
                 Channel::SupplyFlow => 1e-2,
             };
             noise.insert(c, v[v.len() / 2].max(floor));
@@ -156,7 +170,11 @@ impl<'a> Evaluator<'a> {
                         direction: regimes[k].0,
                         phase: regimes[k].1,
                         speed_rpm,
-                        relief_bar: run.relief / 1e5,
+                        relief_bar: run.relief().map_or(f64::NAN, |p| p / 1e5),
+                        // back to the unit it was given in (30 km/h, not 30.000000000000004)
+                        vehicle_speed_km_h: run
+                            .vehicle_speed()
+                            .map_or(f64::NAN, |v| (v * 3.6 * 1e9).round() / 1e9),
                         measured: values[k],
                         sigma: noise[&c],
                     });
@@ -186,6 +204,7 @@ impl<'a> Evaluator<'a> {
                         phase: Phase::Steady,
                         speed_rpm: rpm_label(row.speed),
                         relief_bar: row.relief / 1e5,
+                        vehicle_speed_km_h: f64::NAN,
                         measured,
                         sigma: summary.torque_uncertainty.sigma(measured),
                     });

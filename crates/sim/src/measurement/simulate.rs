@@ -1,17 +1,21 @@
-//! Running the model for what was measured: each time series on the rig driven by its own
-//! measured wheel angle, each summary row as the rig manoeuvre of the rig file.
+//! Running the model for what was measured: each time series, on the rig or on the road,
+//! driven by its own measured steering-wheel angle; each summary row as the rig manoeuvre of
+//! the rig file.
 
 use std::collections::BTreeMap;
 
 use crate::error::SimError;
-use crate::measurement::campaign::{Run, Summary};
+use crate::measurement::campaign::{Run, Setup, Summary};
 use crate::measurement::channel::Channel;
 use crate::measurement::command::{Smoothing, command, low_pass};
-use crate::model::Model;
+use crate::model::{Model, node_index};
 use crate::profile::Profile;
 use crate::rig::{Case, Rig};
-use crate::solver::{SolverStats, integrate};
+use crate::solver::{SolverSettings, SolverStats, integrate};
 use crate::system::{ColumnDrive, RigLoad, System, idx};
+use crate::vehicle::load::lidx;
+use crate::vehicle::manoeuvre::{Manoeuvre, WheelCommand};
+use crate::vehicle::run::RunOptions;
 
 /// The model's values for a time series.
 #[derive(Debug, Clone)]
@@ -61,31 +65,94 @@ impl RunCommand {
     }
 }
 
-/// The rig system a time series drives with its command.
+/// The system a time series drives with its command: the rig with the run's reliefs, or the
+/// campaign's tractor at the run's speeds.
 pub fn run_system(
     rig: &Rig,
     model: &Model,
     run: &Run,
     command: &RunCommand,
 ) -> Result<System, SimError> {
-    let valve = |cracking| crate::components::pressure_valve::PressureValve {
-        cracking,
-        gain: rig.relief_gain,
-        width: rig.relief_width,
+    let mut system = match &run.setup {
+        Setup::Rig { relief } => {
+            let valve = |cracking| crate::components::pressure_valve::PressureValve {
+                cracking,
+                gain: rig.relief_gain,
+                width: rig.relief_width,
+            };
+            let load = RigLoad {
+                relief_l: valve(*relief),
+                relief_r: valve(*relief),
+            };
+            System::new(
+                with_supply(model, run.supply_flow),
+                load,
+                command.profile.clone(),
+            )?
+        }
+        Setup::Vehicle {
+            speed,
+            engine_speed,
+            tractor,
+        } => {
+            let model = with_supply(model, run.supply_flow);
+            let manoeuvre = Manoeuvre {
+                path: run.data.path.clone(),
+                description: format!("measured run {}", run.name),
+                speed: *speed,
+                duration: command.profile.duration(),
+                engine_speed: *engine_speed,
+                supply_off: *engine_speed == 0.0,
+                tractor: Some(tractor.path.clone()),
+                wheel: WheelCommand::Measured(command.profile.clone()),
+            };
+            System::tractor(model.clone(), tractor.tractor_load(&model), manoeuvre)?
+        }
     };
-    let load = RigLoad {
-        relief_l: valve(run.relief),
-        relief_r: valve(run.relief),
-    };
-    let mut system = System::new(
-        with_supply(model, run.supply_flow),
-        load,
-        command.profile.clone(),
-    )?;
     // the measured angle is the column's angle: the model is driven by it kinematically and
-    // its torque is what the rig motor must apply (no model actuator chasing the measurement)
+    // its torque is what the rig motor (or the driver) must apply (no model actuator chasing
+    // the measurement)
     system.drive = ColumnDrive::Prescribed;
     Ok(system)
+}
+
+/// Solver settings of a run: the rig file's on the rig; on the road the tractor runs' own
+/// (`steer run`'s), or the rig file's tolerance if tighter (a fit tightens it).
+fn run_solver(rig: &Rig, run: &Run) -> SolverSettings {
+    match run.setup {
+        Setup::Rig { .. } => rig.solver,
+        Setup::Vehicle { .. } => {
+            let mut s = RunOptions::default().solver;
+            s.rtol = s.rtol.min(rig.solver.rtol);
+            s
+        }
+    }
+}
+
+/// Left-wheel angle state (rad) at which the tractor's mean road-wheel angle is `target`
+/// (rad), the other states as in `x`: the linkage is monotonic over the travel, so bisection
+/// between the locks converges.
+fn left_wheel_for_mean(system: &System, x: &[f64], target: f64) -> f64 {
+    let k = system.load_start + lidx::WHEEL_ANGLE;
+    let mut y = x.to_vec();
+    let mut mean_at = |q: f64| {
+        y[k] = q;
+        system.tractor_flows(&y).map_or(f64::NAN, |f| f.delta_mean)
+    };
+    let lock = system
+        .tractor_setup()
+        .map_or(1.0, |t| t.load.end_stop.max_angle);
+    let (mut lo, mut hi) = (-lock, lock);
+    let rising = mean_at(hi) > mean_at(lo);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if (mean_at(mid) < target) == rising {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// Half-width of the window the torque's low-pass is computed over around each sample asked
@@ -159,8 +226,49 @@ pub fn simulate_run_with(
     x0[idx::SLEEVE_ANGLE] -= system.centring_neutral(&x0);
     x0[idx::COLUMN_SPEED] = smoothed[0].1;
     x0[idx::SLEEVE_SPEED] = smoothed[0].1;
+    if let Setup::Vehicle { .. } = run.setup
+        && let Some(first) = run
+            .data
+            .get(Channel::WheelAngle)
+            .and_then(|w| w.iter().find(|v| v.is_finite()))
+    {
+        // the wheels start where they were measured, not straight ahead, and the vehicle in
+        // the steady turn of that steer angle: from straight running the front tyres' slip
+        // angle would be the whole steer angle, and their aligning moment first push the
+        // wheels back
+        let ls = system.load_start;
+        x0[ls + lidx::WHEEL_ANGLE] = left_wheel_for_mean(&system, &x0, first.to_radians());
+        if let (Some(tr), Some(fl)) = (system.tractor_setup(), system.tractor_flows(&x0)) {
+            let v = tr.drive.forward_speed.max(0.5);
+            let (beta, r) = tr.load.vehicle.steady_state(fl.delta_mean, v);
+            x0[ls + lidx::SIDE_SLIP] = beta;
+            x0[ls + lidx::YAW_RATE] = r;
+        }
+    }
+    if let Setup::Vehicle { .. } = run.setup {
+        // the valve as open as it was measured: started at its centring neutral instead, the
+        // orbit would first lag the wheel by the opening, and the road wheels stay behind by
+        // that much metered oil for the whole run
+        if let Some(v) = run
+            .data
+            .get(Channel::ValveAngle)
+            .and_then(|v| v.first().copied())
+            .filter(|v| v.is_finite())
+        {
+            x0[idx::SLEEVE_ANGLE] = x0[idx::COLUMN_ANGLE] - v.to_radians();
+        }
+        // and the unit's nodes at their measured pressures: a run that starts in a turn has
+        // its cylinders loaded by the aligning moment, which unloaded oil would first give in
+        // to (the rig's runs start at rest, as the model's initial state)
+        for (c, v) in &run.data.channels {
+            if let (Channel::Pressure(node), Some(p)) = (c, v.first().filter(|p| p.is_finite())) {
+                let k = node_index(node.name()).expect("node names are the model's");
+                x0[idx::PRESSURES + k] = system.model.tank.pressure + p * 1e5;
+            }
+        }
+    }
     let t_end = *times.last().unwrap_or(&0.0);
-    let (states, stats) = integrate(&system, &x0, &[t_end], &times, &rig.solver)?;
+    let (states, stats) = integrate(&system, &x0, &[t_end], &times, &run_solver(rig, run))?;
     // states[position of sample k in `needed`]
     let at = |k: usize| needed.partition_point(|&j| j < k);
     let mut channels: BTreeMap<Channel, Vec<f64>> = outputs

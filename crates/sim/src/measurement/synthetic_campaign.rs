@@ -341,7 +341,9 @@ pub fn generate(
                         v = f(*t, angle, *c, v);
                     }
                     let sigma = match c {
-                        Channel::SwAngle | Channel::ValveAngle => spec.noise.angle_deg,
+                        Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => {
+                            spec.noise.angle_deg
+                        }
                         Channel::SwTorque => spec.noise.torque_nm,
                         Channel::Pressure(_) => spec.noise.pressure_bar,
                         Channel::SupplyFlow => 0.05,

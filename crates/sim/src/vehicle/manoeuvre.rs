@@ -41,6 +41,7 @@ use serde::Deserialize;
 
 use crate::error::SimError;
 use crate::model::read_toml;
+use crate::profile::Profile;
 use crate::units::{Kind, Quantity, si_in};
 
 /// Largest |steering-wheel angle| a manoeuvre may command (rad): ten turns, far beyond any
@@ -99,6 +100,9 @@ struct RawStep {
     rise: Quantity,
 }
 
+/// Engine speed of a manoeuvre (or vehicle run) that states none: 2000 rpm (rad/s).
+pub const DEFAULT_ENGINE_SPEED: f64 = 2000.0 * TAU / 60.0;
+
 /// A knot of a cubic Hermite command: time (s), angle (rad), rate (rad/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Knot {
@@ -128,6 +132,9 @@ pub enum WheelCommand {
     },
     /// Cubic Hermite pieces; held at the last angle after the last knot (whose rate is 0).
     Hermite(Vec<Knot>),
+    /// A measured angle's command ([`crate::measurement::command`]): a vehicle run of a
+    /// campaign, whose measured steering-wheel angle drives the model.
+    Measured(Profile),
 }
 
 /// A loaded manoeuvre in SI units.
@@ -214,6 +221,7 @@ impl WheelCommand {
                 let i = k.partition_point(|p| p.t <= t) - 1;
                 hermite(&k[i], &k[i + 1], t)
             }
+            WheelCommand::Measured(p) => p.command(t),
         }
     }
 }
@@ -234,7 +242,7 @@ impl Manoeuvre {
                 0.0,
                 4000.0 * TAU / 60.0,
             )?,
-            None => 2000.0 * TAU / 60.0,
+            None => DEFAULT_ENGINE_SPEED,
         };
         let angle = |q: &Option<Quantity>, key: &str| -> Result<f64, SimError> {
             match q {
@@ -342,6 +350,9 @@ impl Manoeuvre {
             WheelCommand::Sine { fade_in, .. } if *fade_in > 0.0 => vec![*fade_in],
             WheelCommand::Sine { .. } => vec![],
             WheelCommand::Hermite(k) => k.iter().map(|k| k.t).collect(),
+            // a knot every half sample: C¹ with piecewise-constant acceleration, which the
+            // solver steps through as the rig's measured runs do
+            WheelCommand::Measured(_) => vec![],
         };
         b.retain(|&t| t > 0.0 && t < self.duration);
         b.push(self.duration);

@@ -84,6 +84,28 @@ impl SingleTrack {
         speed * delta / (self.wheelbase() + self.understeer_gradient() * speed * speed)
     }
 
+    /// Steady cornering (β, r) at front steer angle `delta` (rad) and speed `v` (m/s): the
+    /// side slip and yaw rate at which [`SingleTrack::rates`] gives β̇ = ṙ = 0, from its two
+    /// linear equations (cos δ kept, unlike [`SingleTrack::steady_yaw_rate`]).
+    pub fn steady_state(&self, delta: f64, v: f64) -> (f64, f64) {
+        let c = self.cf * delta.cos();
+        let (lf, lr, cr) = (self.lf, self.lr, self.cr);
+        // ṙ = 0:  β (l_r C_r − l_f c) − r (l_f² c + l_r² C_r)/v = −l_f c δ
+        // β̇ = 0:  −β (c + C_r) + r ((l_r C_r − l_f c)/v − m v) = −c δ
+        let (a11, a12, b1) = (
+            lr * cr - lf * c,
+            -(lf * lf * c + lr * lr * cr) / v,
+            -lf * c * delta,
+        );
+        let (a21, a22, b2) = (
+            -(c + cr),
+            (lr * cr - lf * c) / v - self.mass * v,
+            -c * delta,
+        );
+        let det = a11 * a22 - a12 * a21;
+        ((b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det)
+    }
+
     /// State derivatives at side slip `beta`, yaw rate `r`, steer `delta`, speed `v`.
     pub fn rates<T: Real>(&self, beta: T, r: T, delta: T, v: f64) -> SingleTrackRates<T> {
         let alpha_f = delta - beta - r * (self.lf / v);
@@ -126,6 +148,32 @@ mod tests {
             caster_trail: 0.8 * 6f64.to_radians().tan(),
             kingpin_inclination: 7f64.to_radians(),
             scrub_offset: 0.1,
+        }
+    }
+
+    #[test]
+    fn steady_state_has_no_rates_and_the_closed_form_yaw_rate() {
+        let t = tractor();
+        for (kmh, deg) in [(30.0, 0.5), (30.0, 10.0), (5.0, -30.0)] {
+            let (v, delta) = (kmh / 3.6, f64::to_radians(deg));
+            let (beta, r) = t.steady_state(delta, v);
+            let rates = t.rates(beta, r, delta, v);
+            assert!(
+                rates.beta_dot.abs() < 1e-12,
+                "{kmh} km/h {deg}°: β̇ {}",
+                rates.beta_dot
+            );
+            assert!(
+                rates.yaw_accel.abs() < 1e-12,
+                "{kmh} km/h {deg}°: ṙ {}",
+                rates.yaw_accel
+            );
+            // the closed form takes cos δ = 1: within 1 − cos δ of it
+            let closed = t.steady_yaw_rate(delta, v);
+            assert!(
+                (r - closed).abs() <= 1.5 * (1.0 - delta.cos()) * closed.abs() + 1e-12,
+                "{kmh} km/h {deg}°: r {r} against {closed}"
+            );
         }
     }
 
