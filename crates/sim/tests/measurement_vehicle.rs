@@ -3,7 +3,7 @@
 //! pressures and road-wheel angle are compared with what was measured. The "measurement" here
 //! is the tractor itself under its PID driver (`steer run`'s), so the model it is compared
 //! with differs from it only in how the column is driven; more column friction must then show.
-//! Bad input: a vehicle run without the campaign's tractor, with a rig relief, without its
+//! A hidden spring asymmetry in a noisy road run is named and fitted. Bad input: a vehicle run without the campaign's tractor, with a rig relief, without its
 //! speed; a road-wheel angle on a rig run.
 
 mod common;
@@ -13,6 +13,9 @@ use std::path::Path;
 use hydrosteer_sim::measurement::campaign::{Campaign, Setup};
 use hydrosteer_sim::measurement::channel::Channel;
 use hydrosteer_sim::measurement::compare::compare;
+use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose};
+use hydrosteer_sim::measurement::fit::{FitOptions, fit};
+use hydrosteer_sim::measurement::synthetic_campaign::Rng;
 use hydrosteer_sim::model::Model;
 use hydrosteer_sim::vehicle::config::TractorConfig;
 use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
@@ -27,29 +30,43 @@ const COLUMNS: [&str; 6] = [
     "valve_angle_deg",
 ];
 
-/// A 3 s road run of the shipped tractor under its PID driver, written as a campaign CSV from
-/// `from_s` on (`wheel_mean_deg` as `wheel_angle_deg`), and the campaign file naming it.
-fn road_campaign(dir: &Path, from_s: f64) -> std::path::PathBuf {
+/// A road run of the shipped tractor (its steering unit `truth`) under its PID driver: the
+/// 75° / 0.2 Hz sine faded in over 0.5 s at 30 km/h for `duration_s`, sampled every 5 ms,
+/// written as a campaign CSV from `from_s` on (`wheel_mean_deg` as `wheel_angle_deg`) with
+/// Gaussian noise of `noise` × (0.001°, 0.01 N·m, 0.25 bar) added, and the campaign naming it
+/// (torque noise stated as 0.01 N·m).
+fn road_campaign_of(
+    dir: &Path,
+    truth: &Model,
+    duration_s: f64,
+    from_s: f64,
+    noise: f64,
+) -> std::path::PathBuf {
     let repo = common::repo();
     let m = dir.join("sine.toml");
     std::fs::write(
         &m,
-        "description = \"75 deg sine at 0.2 Hz, 30 km/h, 3 s\"\nspeed = \"30 km/h\"\nduration = \"3 s\"\n[wheel]\ntype = \"sine\"\namplitude = \"75 deg\"\nfrequency = \"0.2 Hz\"\nfade_in = \"0.5 s\"\n",
+        format!("description = \"75 deg sine at 0.2 Hz, 30 km/h\"\nspeed = \"30 km/h\"\nduration = \"{duration_s} s\"\n[wheel]\ntype = \"sine\"\namplitude = \"75 deg\"\nfrequency = \"0.2 Hz\"\nfade_in = \"0.5 s\"\n"),
     )
     .unwrap();
     let tractor_file = repo.join("sim/models/tractor.toml");
     let tractor = TractorConfig::load(&tractor_file).unwrap();
-    let model = Model::load(&tractor.base).unwrap();
-    let run = run_manoeuvre(&model, &tractor, &Manoeuvre::load(&m).unwrap()).unwrap();
+    let run = run_manoeuvre(truth, &tractor, &Manoeuvre::load(&m).unwrap()).unwrap();
     let cols: Vec<&[f64]> = std::iter::once("time_s")
         .chain(COLUMNS)
         .map(|c| run.column(c).unwrap())
         .collect();
+    // σ per column of COLUMNS: angles 0.001°, torque 0.01 N·m, pressures 0.25 bar
+    let sigma = [0.001, 0.01, 0.001, 0.25, 0.25, 0.001];
+    let mut rng = Rng::new(20261224);
     let mut csv = String::from(
         "time_s,sw_angle_deg,sw_torque_Nm,wheel_angle_deg,p_L_bar,p_R_bar,valve_angle_deg\n",
     );
     for k in (0..cols[0].len()).filter(|&k| cols[0][k] >= from_s - 1e-9) {
-        let row: Vec<String> = cols.iter().map(|c| format!("{:.9}", c[k])).collect();
+        let mut row = vec![format!("{:.9}", cols[0][k])];
+        for (c, s) in cols[1..].iter().zip(sigma) {
+            row.push(format!("{:.9}", c[k] + noise * s * rng.gauss()));
+        }
         csv += &row.join(",");
         csv += "\n";
     }
@@ -64,6 +81,13 @@ fn road_campaign(dir: &Path, from_s: f64) -> std::path::PathBuf {
     )
     .unwrap();
     campaign
+}
+
+/// [`road_campaign_of`] the shipped steering unit, 3 s, noise-free.
+fn road_campaign(dir: &Path, from_s: f64) -> std::path::PathBuf {
+    let tractor = TractorConfig::load(&common::repo().join("sim/models/tractor.toml")).unwrap();
+    let model = Model::load(&tractor.base).unwrap();
+    road_campaign_of(dir, &model, 3.0, from_s, 0.0)
 }
 
 /// RMS of model − measured of `channel` in a comparison.
@@ -140,6 +164,73 @@ fn a_road_run_that_starts_mid_turn_starts_with_the_wheels_where_they_were_measur
     // (no steady turn: the tyres' slip angle is then the whole steer angle)
     assert!(first.abs() > 3.0, "{first} deg");
     assert!(wheel < 0.02, "road-wheel angle RMS {wheel} deg");
+}
+
+#[test]
+fn a_hidden_spring_asymmetry_on_the_road_is_named_and_fitted() {
+    assert!(common::real_tables(), "areas/ tables missing (README)");
+    let dir = tempfile::tempdir().unwrap();
+    let tractor = TractorConfig::load(&common::repo().join("sim/models/tractor.toml")).unwrap();
+    let model = Model::load(&tractor.base).unwrap();
+    let mut truth = model.clone();
+    truth.effects.switch_on("spring_asymmetry").unwrap();
+    truth
+        .effects
+        .set_parameter("spring_asymmetry.offset", 1.5f64.to_radians())
+        .unwrap();
+    let c = Campaign::load(&road_campaign_of(dir.path(), &truth, 5.5, 0.0, 1.0)).unwrap();
+    let floor = rms_of(&compare(&c, &truth).unwrap(), Channel::SwTorque);
+    println!("the truth's own torque RMS: {floor:.4} N·m");
+    let t = std::time::Instant::now();
+    let d = diagnose(&c, &model, DiagnoseOptions::default()).unwrap();
+    println!(
+        "diagnose {:.1} s: {:?} ({}) {}",
+        t.elapsed().as_secs_f64(),
+        d.named,
+        d.confidence.label(),
+        d.statement
+    );
+    assert_eq!(d.rounds[0].candidates[0].name, "spring_asymmetry");
+    assert_eq!(
+        d.named.first().map(String::as_str),
+        Some("spring_asymmetry")
+    );
+    let t = std::time::Instant::now();
+    let f = fit(
+        &c,
+        &model,
+        &["spring_asymmetry".to_string()],
+        FitOptions::default(),
+    )
+    .unwrap();
+    let before = compare(&c, &model).unwrap();
+    let after = compare(&c, &f.model).unwrap();
+    let (b, a) = (
+        rms_of(&before, Channel::SwTorque),
+        rms_of(&after, Channel::SwTorque),
+    );
+    let offset = f
+        .model
+        .effects
+        .get("spring_asymmetry")
+        .unwrap()
+        .get(0)
+        .to_degrees();
+    println!(
+        "fit {:.1} s: offset {offset:.3} deg (truth 1.5); torque RMS {b:.4} -> {a:.4} N·m ({:.1}x, {:.2}x the noise)",
+        t.elapsed().as_secs_f64(),
+        b / a,
+        a / 0.01
+    );
+    // measured 2026-12-24: named first (medium, 92 %), offset 1.497°, 0.3604 -> 0.0374 N·m
+    // (9.6×), 3.7× the noise against the truth's own 2.95× (0.0295 N·m; the PID driver's
+    // start-up, in the phase the report calls hold, is 0.11 N·m RMS of it)
+    assert!(b / a >= 5.0, "torque RMS {b} -> {a} N·m");
+    assert!(
+        a < 1.5 * floor,
+        "torque RMS {a} N·m against the truth's {floor} N·m"
+    );
+    assert!((offset - 1.5).abs() < 0.05, "offset {offset} deg");
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
