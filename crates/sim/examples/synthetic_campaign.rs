@@ -7,6 +7,16 @@
 //!     sim/campaigns/synthetic 42 spring_asymmetry [more effects...]
 //! ```
 //! The truth (effect parameters) is printed, not written into the campaign.
+//!
+//! With `--road`, a road campaign instead: the shipped tractor (sim/models/tractor.toml) with
+//! the hidden effects in its steering unit, under its PID driver, on the paper's 75° / 0.2 Hz
+//! sine at 30 km/h faded in over 0.5 s, 10.5 s (two cycles), 200 Hz, measuring the
+//! steering-wheel angle and torque, the road-wheel angle and p_LS, p_L, p_R:
+//!
+//! ```sh
+//! cargo run --release -p hydrosteer-sim --example synthetic_campaign -- \
+//!     sim/campaigns/road 7 spring_asymmetry --road
+//! ```
 
 use std::path::Path;
 
@@ -16,9 +26,11 @@ use hydrosteer_sim::measurement::synthetic_campaign::{
 use hydrosteer_sim::rig::Rig;
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let road = args.iter().any(|a| a == "--road");
+    args.retain(|a| a != "--road");
     if args.len() < 2 {
-        eprintln!("usage: synthetic_campaign OUT_DIR SEED [EFFECT...]");
+        eprintln!("usage: synthetic_campaign OUT_DIR SEED [EFFECT...] [--road]");
         std::process::exit(2);
     }
     let out = Path::new(&args[0]);
@@ -32,6 +44,13 @@ fn main() {
     let effects: Vec<&str> = args[2..].iter().map(String::as_str).collect();
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let rig_path = repo.join("sim/campaigns/short_rig.toml");
+    if road {
+        if let Err(e) = road_campaign(&repo, out, seed, &effects) {
+            eprintln!("synthetic_campaign: {e}");
+            std::process::exit(1);
+        }
+        return;
+    }
     let run = || -> Result<(), String> {
         let rig = Rig::load(&rig_path).map_err(|e| e.to_string())?;
         let (truth, set) = hidden_effects(&rig.model, &effects, seed)?;
@@ -55,6 +74,61 @@ fn main() {
         eprintln!("synthetic_campaign: {e}");
         std::process::exit(1);
     }
+}
+
+/// The road campaign of the module doc.
+fn road_campaign(repo: &Path, out: &Path, seed: u64, effects: &[&str]) -> Result<(), String> {
+    use hydrosteer_sim::measurement::channel::{Channel, Node};
+    use hydrosteer_sim::measurement::synthetic_campaign::{
+        Noise, generate_road, write_road_campaign,
+    };
+    use hydrosteer_sim::model::Model;
+    use hydrosteer_sim::vehicle::config::TractorConfig;
+    use hydrosteer_sim::vehicle::manoeuvre::{DEFAULT_ENGINE_SPEED, Manoeuvre, WheelCommand};
+    let tractor_path = repo.join("sim/models/tractor.toml");
+    let tractor = TractorConfig::load(&tractor_path).map_err(|e| e.to_string())?;
+    let model = Model::load(&tractor.base).map_err(|e| e.to_string())?;
+    let (truth, set) = hidden_effects(&model, effects, seed)?;
+    let manoeuvre = Manoeuvre {
+        path: out.join("campaign.toml"),
+        description: "75 deg sine at 0.2 Hz, faded in over 0.5 s, 30 km/h".into(),
+        speed: 30.0 / 3.6,
+        duration: 10.5,
+        engine_speed: DEFAULT_ENGINE_SPEED,
+        supply_off: false,
+        tractor: Some(tractor_path.clone()),
+        wheel: WheelCommand::Sine {
+            amplitude: 75f64.to_radians(),
+            omega: std::f64::consts::TAU * 0.2,
+            phase: 0.0,
+            offset: 0.0,
+            fade_in: 0.5,
+        },
+    };
+    let channels = [
+        Channel::SwTorque,
+        Channel::WheelAngle,
+        // not P: at neutral the closed-centre P node holds whatever pressure the priority
+        // valve left in it, and the angle-driven model traps a different one (the true
+        // model's own P differed by 21 bar RMS on this run)
+        Channel::Pressure(Node::LS),
+        Channel::Pressure(Node::L),
+        Channel::Pressure(Node::R),
+    ];
+    let noise = Noise::default();
+    let data = generate_road(&truth, &tractor, &manoeuvre, &channels, 5e-3, noise, seed)
+        .map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    let path = write_road_campaign(
+        out,
+        &pathdiff(&tractor_path, out),
+        &[("sine_30kmh".to_string(), manoeuvre.speed, data)],
+        noise.torque_nm,
+        &format!("synthetic road run: the tractor's 75 deg sine at 30 km/h, hidden effects from seed {seed}"),
+    )
+    .map_err(|e| e.to_string())?;
+    println!("wrote {}; hidden: {set:?}", path.display());
+    Ok(())
 }
 
 /// `target` relative to folder `from`.

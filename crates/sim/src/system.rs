@@ -445,12 +445,12 @@ impl System {
             let s = self.load_start;
             x[s..s + lidx::N].copy_from_slice(&tr.load.initial_state(p_pump));
             x[self.tractor_quadratures..].fill(0.0);
-        } else {
-            // on the rig the valve starts where it settles, not at δ = 0: with a spring whose
-            // zero is offset (the spring asymmetry effect) δ = 0 is up to 0.5 N·m of preload
-            // plus k·θ₀ away from it, and the start would be a transient of its own
-            x[idx::SLEEVE_ANGLE] -= self.centring_neutral(&x);
         }
+        // the valve starts where it settles, not at δ = 0: with a spring whose zero is offset
+        // (the spring asymmetry effect) δ = 0 is up to 0.5 N·m of preload plus k·θ₀ away from
+        // it, and the start would be a transient of its own (on the tractor, the driver's PID
+        // pulling the wheel to −0.85 N·m within 0.1 s with a 1.9° offset)
+        x[idx::SLEEVE_ANGLE] -= self.centring_neutral(&x);
         x
     }
 

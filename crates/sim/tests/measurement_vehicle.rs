@@ -12,82 +12,66 @@ use std::path::Path;
 
 use hydrosteer_sim::measurement::campaign::{Campaign, Setup};
 use hydrosteer_sim::measurement::channel::Channel;
+use hydrosteer_sim::measurement::channel::Node;
 use hydrosteer_sim::measurement::compare::compare;
 use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose};
 use hydrosteer_sim::measurement::fit::{FitOptions, fit};
-use hydrosteer_sim::measurement::synthetic_campaign::Rng;
+use hydrosteer_sim::measurement::synthetic_campaign::{Noise, generate_road, write_road_campaign};
 use hydrosteer_sim::model::Model;
 use hydrosteer_sim::vehicle::config::TractorConfig;
 use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
-use hydrosteer_sim::vehicle::run::run_manoeuvre;
-
-const COLUMNS: [&str; 6] = [
-    "sw_angle_deg",
-    "sw_torque_Nm",
-    "wheel_mean_deg",
-    "p_L_bar",
-    "p_R_bar",
-    "valve_angle_deg",
-];
 
 /// A road run of the shipped tractor (its steering unit `truth`) under its PID driver: the
 /// 75° / 0.2 Hz sine faded in over 0.5 s at 30 km/h for `duration_s`, sampled every 5 ms,
-/// written as a campaign CSV from `from_s` on (`wheel_mean_deg` as `wheel_angle_deg`) with
-/// Gaussian noise of `noise` × (0.001°, 0.01 N·m, 0.25 bar) added, and the campaign naming it
-/// (torque noise stated as 0.01 N·m).
+/// with torque, road-wheel angle, p_L, p_R and valve angle, from `from_s` on, with `noise`
+/// (`None`: noise-free), as a campaign (torque noise stated as 0.01 N·m).
 fn road_campaign_of(
     dir: &Path,
     truth: &Model,
     duration_s: f64,
     from_s: f64,
-    noise: f64,
+    noise: Option<Noise>,
 ) -> std::path::PathBuf {
-    let repo = common::repo();
     let m = dir.join("sine.toml");
     std::fs::write(
         &m,
         format!("description = \"75 deg sine at 0.2 Hz, 30 km/h\"\nspeed = \"30 km/h\"\nduration = \"{duration_s} s\"\n[wheel]\ntype = \"sine\"\namplitude = \"75 deg\"\nfrequency = \"0.2 Hz\"\nfade_in = \"0.5 s\"\n"),
     )
     .unwrap();
-    let tractor_file = repo.join("sim/models/tractor.toml");
+    let tractor_file = common::repo().join("sim/models/tractor.toml");
     let tractor = TractorConfig::load(&tractor_file).unwrap();
-    let run = run_manoeuvre(truth, &tractor, &Manoeuvre::load(&m).unwrap()).unwrap();
-    let cols: Vec<&[f64]> = std::iter::once("time_s")
-        .chain(COLUMNS)
-        .map(|c| run.column(c).unwrap())
-        .collect();
-    // σ per column of COLUMNS: angles 0.001°, torque 0.01 N·m, pressures 0.25 bar
-    let sigma = [0.001, 0.01, 0.001, 0.25, 0.25, 0.001];
-    let mut rng = Rng::new(20261224);
-    let mut csv = String::from(
-        "time_s,sw_angle_deg,sw_torque_Nm,wheel_angle_deg,p_L_bar,p_R_bar,valve_angle_deg\n",
-    );
-    for k in (0..cols[0].len()).filter(|&k| cols[0][k] >= from_s - 1e-9) {
-        let mut row = vec![format!("{:.9}", cols[0][k])];
-        for (c, s) in cols[1..].iter().zip(sigma) {
-            row.push(format!("{:.9}", c[k] + noise * s * rng.gauss()));
-        }
-        csv += &row.join(",");
-        csv += "\n";
-    }
-    std::fs::write(dir.join("road.csv"), csv).unwrap();
-    let campaign = dir.join("road.toml");
-    std::fs::write(
-        &campaign,
-        format!(
-            "description = \"road run\"\ntractor = \"{}\"\n[noise]\nsw_torque_Nm = \"0.01 N·m\"\n[[run]]\nname = \"sine_30kmh\"\ncsv = \"road.csv\"\nsetup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
-            tractor_file.display()
-        ),
+    let manoeuvre = Manoeuvre::load(&m).unwrap();
+    let channels = [
+        Channel::SwTorque,
+        Channel::WheelAngle,
+        Channel::Pressure(Node::L),
+        Channel::Pressure(Node::R),
+        Channel::ValveAngle,
+    ];
+    let mut data = generate_road(
+        truth,
+        &tractor,
+        &manoeuvre,
+        &channels,
+        5e-3,
+        noise.unwrap_or(Noise::NONE),
+        20261224,
     )
     .unwrap();
-    campaign
+    let first = data.time.partition_point(|t| *t < from_s - 1e-9);
+    data.time.drain(..first);
+    for v in data.channels.values_mut() {
+        v.drain(..first);
+    }
+    let runs = [("sine_30kmh".to_string(), manoeuvre.speed, data)];
+    write_road_campaign(dir, &tractor_file, &runs, 0.01, "road run").unwrap()
 }
 
 /// [`road_campaign_of`] the shipped steering unit, 3 s, noise-free.
 fn road_campaign(dir: &Path, from_s: f64) -> std::path::PathBuf {
     let tractor = TractorConfig::load(&common::repo().join("sim/models/tractor.toml")).unwrap();
     let model = Model::load(&tractor.base).unwrap();
-    road_campaign_of(dir, &model, 3.0, from_s, 0.0)
+    road_campaign_of(dir, &model, 3.0, from_s, None)
 }
 
 /// RMS of model − measured of `channel` in a comparison.
@@ -118,7 +102,7 @@ fn a_road_run_is_driven_by_its_measured_angle_and_compared_on_the_tractor() {
     println!("same model: torque {torque:.4} N·m, wheel {wheel:.4} deg, p_L {p_l:.3} bar");
     // the model differs from the "measurement" only in the column's drive: the PID's torque
     // holds what the 35 Hz comparison band leaves out; the wheels follow the same oil
-    // (measured 2026-12-24: 0.0113 N·m, 0.0008°, 0.080 bar)
+    // (measured 2026-12-24: 0.0101 N·m, 0.0010°, 0.084 bar)
     assert!(torque < 0.03, "torque RMS {torque} N·m (peak ≈ 1.4 N·m)");
     assert!(wheel < 0.01, "road-wheel angle RMS {wheel} deg");
     assert!(p_l < 0.2, "p_L RMS {p_l} bar");
@@ -159,9 +143,10 @@ fn a_road_run_that_starts_mid_turn_starts_with_the_wheels_where_they_were_measur
     println!("from 1.5 s: wheels at {first:.3} deg, RMS {wheel:.4} deg");
     // the wheels are well into the turn at 1.5 s; started straight ahead, the model's would
     // stay that far off all along (the unit meters oil, not angle). Measured 2026-12-24:
-    // 0.0072° with the wheels, the valve, the pressures and the steady turn taken from the
-    // first sample; 0.268° without the valve and pressures, 0.111° with the wheels alone
-    // (no steady turn: the tyres' slip angle is then the whole steer angle)
+    // 0.0070° with the wheels, the valve, the pressures and the steady turn taken from the
+    // first sample; with the truth at rtol 3e-4, 0.0072° so, 0.268° without the valve and
+    // pressures, 0.111° with the wheels alone (no steady turn: the tyres' slip angle is then
+    // the whole steer angle)
     assert!(first.abs() > 3.0, "{first} deg");
     assert!(wheel < 0.02, "road-wheel angle RMS {wheel} deg");
 }
@@ -178,7 +163,14 @@ fn a_hidden_spring_asymmetry_on_the_road_is_named_and_fitted() {
         .effects
         .set_parameter("spring_asymmetry.offset", 1.5f64.to_radians())
         .unwrap();
-    let c = Campaign::load(&road_campaign_of(dir.path(), &truth, 5.5, 0.0, 1.0)).unwrap();
+    let c = Campaign::load(&road_campaign_of(
+        dir.path(),
+        &truth,
+        5.5,
+        0.0,
+        Some(Noise::default()),
+    ))
+    .unwrap();
     let floor = rms_of(&compare(&c, &truth).unwrap(), Channel::SwTorque);
     println!("the truth's own torque RMS: {floor:.4} N·m");
     let t = std::time::Instant::now();
@@ -222,9 +214,9 @@ fn a_hidden_spring_asymmetry_on_the_road_is_named_and_fitted() {
         b / a,
         a / 0.01
     );
-    // measured 2026-12-24: named first (medium, 92 %), offset 1.497°, 0.3604 -> 0.0374 N·m
-    // (9.6×), 3.7× the noise against the truth's own 2.95× (0.0295 N·m; the PID driver's
-    // start-up, in the phase the report calls hold, is 0.11 N·m RMS of it)
+    // measured 2026-12-24: named first (medium, 94 %), offset 1.501°, 0.3366 -> 0.0203 N·m
+    // (16.6×), 2.03× the noise, the truth's own 0.0204 N·m on these data (the valve angle,
+    // against its 0.001° noise, is the χ²/n of 16 the diagnosis finds unexplained)
     assert!(b / a >= 5.0, "torque RMS {b} -> {a} N·m");
     assert!(
         a < 1.5 * floor,

@@ -265,3 +265,37 @@ fn too_few_max_points_are_rejected() {
         }
     }
 }
+
+#[test]
+fn compare_on_the_shipped_road_campaign_finds_the_direction_dependent_torque() {
+    if !repo().join("areas/rotary_valve.csv").is_file() {
+        panic!("areas/ tables missing: generate them with flowareas (README)");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road");
+    let o = steer(&[
+        "compare",
+        repo()
+            .join("sim/campaigns/road/campaign.toml")
+            .to_str()
+            .unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // the hidden spring asymmetry: the symmetric unit's torque is off by direction
+    assert!(err.contains("depends on direction"), "{err}");
+    for f in [
+        "errors.csv",
+        "summary.json",
+        "runs/sine_30kmh.csv",
+        "plots/sine_30kmh_wheel_angle_deg.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let errors = std::fs::read_to_string(out.join("errors.csv")).unwrap();
+    assert!(errors.contains("vehicle speed,30 km/h"), "{errors}");
+}

@@ -55,15 +55,30 @@ pub struct Noise {
     pub torque_nm: f64,
     /// Pressures (bar).
     pub pressure_bar: f64,
+    /// Road-wheel angle (deg): a king-pin angle sensor, far coarser than the steering-wheel
+    /// encoder.
+    pub wheel_angle_deg: f64,
+}
+
+impl Noise {
+    /// No noise at all: the true model's own values.
+    pub const NONE: Noise = Noise {
+        angle_deg: 0.0,
+        torque_nm: 0.0,
+        pressure_bar: 0.0,
+        wheel_angle_deg: 0.0,
+    };
 }
 
 impl Default for Noise {
     fn default() -> Self {
-        // a 19-bit encoder, a 20 N·m torque sensor at 0.05 % FS, 250 bar transducers at 0.1 % FS
+        // a 19-bit encoder, a 20 N·m torque sensor at 0.05 % FS, 250 bar transducers at 0.1 % FS,
+        // a ±45° king-pin potentiometer at 0.02 % FS
         Self {
             angle_deg: 0.001,
             torque_nm: 0.01,
             pressure_bar: 0.25,
+            wheel_angle_deg: 0.02,
         }
     }
 }
@@ -201,11 +216,7 @@ pub fn detectable_effects(
 ) -> Result<Detectable, SimError> {
     let (drawn, set) = hidden_effects(model, names, seed).map_err(SimError::Calibration)?;
     let mut quiet = spec.clone();
-    quiet.noise = Noise {
-        angle_deg: 0.0,
-        torque_nm: 0.0,
-        pressure_bar: 0.0,
-    };
+    quiet.noise = Noise::NONE;
     quiet.channels = vec![Channel::SwTorque];
     let torque = |m: &Model| -> Result<Vec<f64>, SimError> {
         Ok(generate(rig, m, &quiet, None)?
@@ -341,9 +352,8 @@ pub fn generate(
                         v = f(*t, angle, *c, v);
                     }
                     let sigma = match c {
-                        Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => {
-                            spec.noise.angle_deg
-                        }
+                        Channel::SwAngle | Channel::ValveAngle => spec.noise.angle_deg,
+                        Channel::WheelAngle => spec.noise.wheel_angle_deg,
                         Channel::SwTorque => spec.noise.torque_nm,
                         Channel::Pressure(_) => spec.noise.pressure_bar,
                         Channel::SupplyFlow => 0.05,
@@ -393,6 +403,96 @@ pub fn write_campaign(
             } else {
                 ""
             }
+        ));
+    }
+    let path = dir.join("campaign.toml");
+    write_text_atomic(&path, &toml)?;
+    Ok(path)
+}
+
+/// The tractor run's column a channel is measured as (`wheel_mean_deg` for the road-wheel
+/// angle, `q_into_P_l_min` for the supply flow).
+fn road_column(c: Channel) -> String {
+    match c {
+        Channel::WheelAngle => "wheel_mean_deg".into(),
+        Channel::SupplyFlow => "q_into_P_l_min".into(),
+        other => other.column(),
+    }
+}
+
+/// One road run: `manoeuvre` on `tractor` with `truth` as its steering unit, driven by the
+/// tractor's PID driver (standing in for the test driver or steering robot), integrated at
+/// [`TRUTH_RTOL`], sampled every `interval` s, with Gaussian noise of `noise` on each of
+/// `channels` (the steering-wheel angle always: it drives the model). As on the rig, every
+/// channel is what the vehicle's sensors would read, the angle the column's actual angle.
+pub fn generate_road(
+    truth: &Model,
+    tractor: &crate::vehicle::config::TractorConfig,
+    manoeuvre: &crate::vehicle::manoeuvre::Manoeuvre,
+    channels: &[Channel],
+    interval: f64,
+    noise: Noise,
+    seed: u64,
+) -> Result<TimeSeries, SimError> {
+    let mut options = crate::vehicle::run::RunOptions {
+        sample_interval: interval,
+        ..Default::default()
+    };
+    options.solver.rtol = options.solver.rtol.min(TRUTH_RTOL);
+    let run = crate::vehicle::run::run_manoeuvre_with(truth, tractor, manoeuvre, &options)?;
+    let column = |name: &str| {
+        run.column(name).map(<[f64]>::to_vec).ok_or_else(|| {
+            SimError::value(&manoeuvre.path, "channels", format!("no column {name}"))
+        })
+    };
+    let mut rng = Rng::new(seed);
+    let mut out = std::collections::BTreeMap::new();
+    let mut all = vec![Channel::SwAngle];
+    all.extend(channels.iter().filter(|c| **c != Channel::SwAngle));
+    for c in all {
+        let sigma = match c {
+            Channel::SwAngle | Channel::ValveAngle => noise.angle_deg,
+            Channel::WheelAngle => noise.wheel_angle_deg,
+            Channel::SwTorque => noise.torque_nm,
+            Channel::Pressure(_) => noise.pressure_bar,
+            Channel::SupplyFlow => 0.05,
+        };
+        let values = column(&road_column(c))?
+            .into_iter()
+            .map(|v| v + sigma * rng.gauss())
+            .collect();
+        out.insert(c, values);
+    }
+    Ok(TimeSeries {
+        path: PathBuf::from(format!("road run of {}", manoeuvre.path.display())),
+        time: column("time_s")?,
+        channels: out,
+        masked: Vec::new(),
+    })
+}
+
+/// Write road runs `(name, forward speed m/s, data)` as a campaign in `dir`: `campaign.toml`
+/// naming `tractor` (a path written as given, relative to `dir` or absolute), with the torque
+/// noise stated as `torque_noise` N·m, and `runs/<name>.csv`. Returns the campaign file.
+pub fn write_road_campaign(
+    dir: &Path,
+    tractor: &Path,
+    runs: &[(String, f64, TimeSeries)],
+    torque_noise: f64,
+    description: &str,
+) -> Result<PathBuf, SimError> {
+    let mut toml = format!(
+        "description = {:?}\ntractor = {:?}\n[noise]\nsw_torque_Nm = \"{torque_noise} N·m\"\n",
+        description,
+        tractor.to_string_lossy()
+    );
+    for (name, speed, data) in runs {
+        let csv = format!("runs/{name}.csv");
+        write_text_atomic(&dir.join(&csv), &to_csv(data))?;
+        // back to the unit it is written in (30 km/h, not 30.000000000000004)
+        let kmh = (speed * 3.6 * 1e9).round() / 1e9;
+        toml.push_str(&format!(
+            "\n[[run]]\nname = {name:?}\ncsv = {csv:?}\nsetup = \"vehicle\"\nvehicle_speed = \"{kmh} km/h\"\n"
         ));
     }
     let path = dir.join("campaign.toml");
