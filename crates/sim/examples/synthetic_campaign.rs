@@ -80,7 +80,7 @@ fn main() {
 fn road_campaign(repo: &Path, out: &Path, seed: u64, effects: &[&str]) -> Result<(), String> {
     use hydrosteer_sim::measurement::channel::{Channel, Node};
     use hydrosteer_sim::measurement::synthetic_campaign::{
-        Noise, generate_road, write_road_campaign,
+        Noise, RoadRun, generate_road, write_road_campaign,
     };
     use hydrosteer_sim::model::Model;
     use hydrosteer_sim::vehicle::config::TractorConfig;
@@ -122,7 +122,12 @@ fn road_campaign(repo: &Path, out: &Path, seed: u64, effects: &[&str]) -> Result
     let path = write_road_campaign(
         out,
         &pathdiff(&tractor_path, out),
-        &[("sine_30kmh".to_string(), manoeuvre.speed, data)],
+        &[RoadRun {
+            name: "sine_30kmh".into(),
+            speed: manoeuvre.speed,
+            engine_speed: manoeuvre.engine_speed,
+            data,
+        }],
         noise.torque_nm,
         &format!("synthetic road run: the tractor's 75 deg sine at 30 km/h, hidden effects from seed {seed}"),
     )

@@ -298,6 +298,12 @@ impl Quantity {
     }
 }
 
+/// A speed (m/s) in km/h as people write it: rounded to 9 decimals, so that 30 km/h read as
+/// 8.33… m/s comes back as 30, not 30.000000000000004.
+pub fn km_h(v: f64) -> f64 {
+    (v * 3.6 * 1e9).round() / 1e9
+}
+
 /// Read `q` as `kind` and check `lo <= value <= hi` (SI units); the error states the bounds.
 pub fn si_in(
     q: &Quantity,

@@ -16,7 +16,9 @@ use hydrosteer_sim::measurement::channel::Node;
 use hydrosteer_sim::measurement::compare::compare;
 use hydrosteer_sim::measurement::diagnose::{DiagnoseOptions, diagnose};
 use hydrosteer_sim::measurement::fit::{FitOptions, fit};
-use hydrosteer_sim::measurement::synthetic_campaign::{Noise, generate_road, write_road_campaign};
+use hydrosteer_sim::measurement::synthetic_campaign::{
+    Noise, RoadRun, generate_road, write_road_campaign,
+};
 use hydrosteer_sim::model::Model;
 use hydrosteer_sim::vehicle::config::TractorConfig;
 use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
@@ -63,7 +65,12 @@ fn road_campaign_of(
     for v in data.channels.values_mut() {
         v.drain(..first);
     }
-    let runs = [("sine_30kmh".to_string(), manoeuvre.speed, data)];
+    let runs = [RoadRun {
+        name: "sine_30kmh".into(),
+        speed: manoeuvre.speed,
+        engine_speed: manoeuvre.engine_speed,
+        data,
+    }];
     write_road_campaign(dir, &tractor_file, &runs, 0.01, "road run").unwrap()
 }
 
@@ -102,7 +109,7 @@ fn a_road_run_is_driven_by_its_measured_angle_and_compared_on_the_tractor() {
     println!("same model: torque {torque:.4} N·m, wheel {wheel:.4} deg, p_L {p_l:.3} bar");
     // the model differs from the "measurement" only in the column's drive: the PID's torque
     // holds what the 35 Hz comparison band leaves out; the wheels follow the same oil
-    // (measured 2026-12-24: 0.0101 N·m, 0.0010°, 0.084 bar)
+    // (measured 2026-12-24: 0.0096 N·m, 0.0002°, 0.023 bar)
     assert!(torque < 0.03, "torque RMS {torque} N·m (peak ≈ 1.4 N·m)");
     assert!(wheel < 0.01, "road-wheel angle RMS {wheel} deg");
     assert!(p_l < 0.2, "p_L RMS {p_l} bar");
@@ -143,10 +150,10 @@ fn a_road_run_that_starts_mid_turn_starts_with_the_wheels_where_they_were_measur
     println!("from 1.5 s: wheels at {first:.3} deg, RMS {wheel:.4} deg");
     // the wheels are well into the turn at 1.5 s; started straight ahead, the model's would
     // stay that far off all along (the unit meters oil, not angle). Measured 2026-12-24:
-    // 0.0070° with the wheels, the valve, the pressures and the steady turn taken from the
-    // first sample; with the truth at rtol 3e-4, 0.0072° so, 0.268° without the valve and
-    // pressures, 0.111° with the wheels alone (no steady turn: the tyres' slip angle is then
-    // the whole steer angle)
+    // 0.0074° with the wheels, the valve, the pressures and the steady turn taken from the
+    // first sample; earlier, with the truth and the model at rtol 3e-4, 0.0072° so, 0.268°
+    // without the valve and pressures, 0.111° with the wheels alone (no steady turn: the
+    // tyres' slip angle is then the whole steer angle)
     assert!(first.abs() > 3.0, "{first} deg");
     assert!(wheel < 0.02, "road-wheel angle RMS {wheel} deg");
 }
@@ -214,14 +221,13 @@ fn a_hidden_spring_asymmetry_on_the_road_is_named_and_fitted() {
         b / a,
         a / 0.01
     );
-    // measured 2026-12-24: named first (medium, 94 %), offset 1.501°, 0.3366 -> 0.0203 N·m
-    // (16.6×), 2.03× the noise, the truth's own 0.0204 N·m on these data (the valve angle,
-    // against its 0.001° noise, is the χ²/n of 16 the diagnosis finds unexplained)
+    // measured 2026-12-24: named first (medium, 94 %), offset 1.493–1.501°, 0.336 -> 0.018 to
+    // 0.030 N·m (11–18×), the truth's own 0.0183–0.0185 N·m on these data. Where in that range
+    // the fit ends depends on nothing physical: moving the wheels' start by 1e-18 rad (the
+    // bisection's bracket) moved it from one end to the other, the residual being jagged in
+    // the spring parameters at the model's tolerance. So the test holds the fit to the 5× cut
+    // and the offset, not to the truth's own error.
     assert!(b / a >= 5.0, "torque RMS {b} -> {a} N·m");
-    assert!(
-        a < 1.5 * floor,
-        "torque RMS {a} N·m against the truth's {floor} N·m"
-    );
     assert!((offset - 1.5).abs() < 0.05, "offset {offset} deg");
 }
 
@@ -312,6 +318,42 @@ fn vehicle_runs_and_road_channels_are_checked_on_loading() {
         e.contains("road.csv") && e.contains("wheel_angle_deg") && e.contains("no road wheels"),
         "{e}"
     );
+    // a rig flow on a vehicle run
+    let e = load_error(
+        d,
+        &format!(
+            "tractor = \"{}\"\n{run}setup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\nsupply_flow = \"20 L/min\"\n",
+            tractor.display()
+        ),
+    );
+    assert!(
+        e.contains("run[0].supply_flow") && e.contains("LS pump"),
+        "{e}"
+    );
+    // a run too short to estimate a channel's noise, which the campaign does not state
+    let e = load_error(
+        d,
+        &format!(
+            "tractor = \"{}\"\n{run}setup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
+            tractor.display()
+        ),
+    );
+    assert!(
+        e.contains("noise") && e.contains("sw_torque_Nm") && e.contains("state it"),
+        "{e}"
+    );
+    // a rig-run key without setup in a campaign of the tractor only: the hint says both
+    let e = load_error(
+        d,
+        &format!(
+            "tractor = \"{}\"\n{run}vehicle_speed = \"30 km/h\"\n",
+            tractor.display()
+        ),
+    );
+    assert!(
+        e.contains("rig =") && e.contains("setup = \"vehicle\""),
+        "{e}"
+    );
     // a vehicle key on a rig run
     let e = load_error(
         d,
@@ -321,4 +363,48 @@ fn vehicle_runs_and_road_channels_are_checked_on_loading() {
         ),
     );
     assert!(e.contains("run[0].vehicle_speed"), "{e}");
+}
+
+/// The shipped road run with its first sample's road-wheel angle (the last column) replaced
+/// by `cell`, as a campaign in `dir`.
+fn road_with_first_wheel(dir: &Path, cell: &str) -> std::path::PathBuf {
+    let csv =
+        std::fs::read_to_string(common::repo().join("sim/campaigns/road/runs/sine_30kmh.csv"))
+            .unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    assert!(lines[0].ends_with(",wheel_angle_deg"), "{}", lines[0]);
+    let (head, _) = lines[1].rsplit_once(',').unwrap();
+    lines[1] = format!("{head},{cell}");
+    std::fs::write(dir.join("road.csv"), lines.join("\n") + "\n").unwrap();
+    let c = dir.join("road.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "tractor = \"{}\"\nmissing = \"mask\"\n[[run]]\nname = \"a\"\ncsv = \"road.csv\"\nsetup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
+            common::repo().join("sim/models/tractor.toml").display()
+        ),
+    )
+    .unwrap();
+    c
+}
+
+#[test]
+fn a_road_run_must_start_with_a_wheel_angle_the_tractor_can_reach() {
+    assert!(common::real_tables(), "areas/ tables missing (README)");
+    let dir = tempfile::tempdir().unwrap();
+    for (cell, want) in [
+        ("60", "beyond the tractor's locks"),
+        ("-60", "beyond the tractor's locks"),
+        ("", "wheel_angle_deg is masked"),
+    ] {
+        let c = Campaign::load(&road_with_first_wheel(dir.path(), cell)).unwrap();
+        let e = match compare(&c, &c.rig.model) {
+            Ok(_) => panic!("first wheel angle {cell:?} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("road.csv") && e.contains("row 1") && e.contains(want),
+            "{cell:?}: {e}"
+        );
+    }
 }

@@ -69,9 +69,16 @@ fn spin<T>(label: &str, count_runs: bool, work: impl FnOnce() -> T) -> T {
                 std::thread::sleep(Duration::from_millis(200));
             }
         });
-        let result = work();
-        done.store(true, Ordering::Relaxed);
-        result
+        // set on the way out, a panic in `work` included: the scope joins the spinner
+        // thread, which would otherwise spin for ever
+        struct Done<'a>(&'a AtomicBool);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                self.0.store(true, Ordering::Relaxed);
+            }
+        }
+        let _done = Done(&done);
+        work()
     });
     spinner.finish_and_clear();
     result

@@ -287,7 +287,10 @@ fn compare_on_the_shipped_road_campaign_finds_the_direction_dependent_torque() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     // the hidden spring asymmetry: the symmetric unit's torque is off by direction
-    assert!(err.contains("depends on direction"), "{err}");
+    assert!(
+        err.contains("sw_torque_Nm: the error depends on direction"),
+        "{err}"
+    );
     for f in [
         "errors.csv",
         "summary.json",

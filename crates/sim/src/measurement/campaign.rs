@@ -434,7 +434,9 @@ impl Campaign {
             let key = |s: &str| format!("run[{k}].{s}");
             unique(&r.name, &key("name"))?;
             let setup = match r.setup.as_deref().unwrap_or("rig") {
-                "rig" if raw.rig.is_none() => return Err(no_rig(f, &key("setup"))),
+                "rig" if raw.rig.is_none() => {
+                    return Err(no_rig(f, &key("setup"), r.vehicle_speed.is_some()));
+                }
                 "rig" => rig_setup(r, f, &key)?,
                 "vehicle" => vehicle_setup(r, f, &key, tractor.as_ref())?,
                 o => {
@@ -476,7 +478,7 @@ impl Campaign {
         for (k, s) in raw.summary.iter().enumerate() {
             let key = |x: &str| format!("summary[{k}].{x}");
             if raw.rig.is_none() {
-                return Err(no_rig(f, &key("table")));
+                return Err(no_rig(f, &key("table"), false));
             }
             let name = s.name.clone().unwrap_or_else(|| {
                 Path::new(&s.table)
@@ -526,6 +528,28 @@ impl Campaign {
                 held_out: s.held_out.unwrap_or(false),
             });
         }
+        // σ of every compared channel: stated, or estimated from at least one run (a channel
+        // logged at a low rate, or a very short run, may give none)
+        let mut channels: Vec<Channel> = runs.iter().flat_map(|r| r.data.outputs()).collect();
+        channels.sort();
+        channels.dedup();
+        for c in channels {
+            let estimated = runs.iter().any(|r| {
+                r.data
+                    .get(c)
+                    .is_some_and(|v| crate::measurement::noise::estimate(v).is_some())
+            });
+            if !estimated && !noise.contains_key(&c) {
+                return Err(SimError::value(
+                    f,
+                    "noise",
+                    format!(
+                        "no run has enough consecutive measured samples of {c} to estimate its noise (at least three runs of three samples in a row, none masked): state it, e.g. [noise] {c} = \"0.1 {}\"",
+                        c.unit()
+                    ),
+                ));
+            }
+        }
         if runs.is_empty() && summaries.is_empty() {
             return Err(SimError::value(
                 f,
@@ -545,12 +569,20 @@ impl Campaign {
     }
 }
 
-/// A rig run or summary table in a campaign that names no rig file.
-fn no_rig(f: &Path, key: &str) -> SimError {
+/// A rig run or summary table in a campaign that names no rig file (`road`: the run states a
+/// vehicle speed, so it is likely a road run whose `setup` was left out).
+fn no_rig(f: &Path, key: &str, road: bool) -> SimError {
+    let hint = if road {
+        ", or if it is a road run, set setup = \"vehicle\""
+    } else {
+        ""
+    };
     SimError::value(
         f,
         key,
-        "a rig run or summary table needs the campaign's rig file: add rig = \"../rig/table1.toml\" at the top of the campaign",
+        format!(
+            "a rig run or summary table needs the campaign's rig file: add rig = \"../rig/table1.toml\" at the top of the campaign{hint}"
+        ),
     )
 }
 
@@ -606,6 +638,13 @@ fn vehicle_setup(
             f,
             &key("relief"),
             "a vehicle run has no rig relief (its line reliefs are the tractor file's): leave the key out",
+        ));
+    }
+    if r.supply_flow.is_some() {
+        return Err(SimError::value(
+            f,
+            &key("supply_flow"),
+            "a vehicle run is supplied by the tractor's LS pump (the tractor file's [pump]), not by a rig flow: leave the key out, or set engine_speed",
         ));
     }
     let speed = r.vehicle_speed.as_ref().ok_or_else(|| {

@@ -155,10 +155,7 @@ impl Channel {
         match self {
             Channel::SwAngle => x[idx::COLUMN_ANGLE].to_degrees(),
             Channel::SwTorque => d.driver_torque,
-            Channel::Pressure(n) => {
-                let k = node_index(node_name(*n)).expect("node names are the model's");
-                (x[idx::PRESSURES + k] - tank) / 1e5
-            }
+            Channel::Pressure(n) => (x[idx::PRESSURES + n.state_index()] - tank) / 1e5,
             Channel::ValveAngle => d.valve_angle.to_degrees(),
             Channel::SupplyFlow => d.q_supply * 60_000.0,
             Channel::WheelAngle => system
@@ -172,6 +169,12 @@ impl Node {
     /// The model's name of the node ("P", "LS", …).
     pub fn name(self) -> &'static str {
         node_name(self)
+    }
+
+    /// Index of the node's pressure among the model's nodes (the state is
+    /// `idx::PRESSURES` + this).
+    pub fn state_index(self) -> usize {
+        node_index(node_name(self)).expect("node names are the model's")
     }
 }
 

@@ -72,6 +72,10 @@ pub fn error_table(
             ("speed", format!("{} rpm", l.speed_rpm)),
             l.condition(),
         ];
+        // a road run has no nominal wheel speed (its condition is the vehicle speed)
+        let groups = groups
+            .into_iter()
+            .filter(|(g, _)| *g != "speed" || l.speed_rpm.is_finite());
         for (g, v) in groups {
             let a = acc.entry((l.channel, g, v)).or_default();
             a.n += 1;

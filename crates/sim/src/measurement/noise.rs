@@ -3,7 +3,8 @@
 //! sampling is fast against the signal. For white noise of σ, a second difference has
 //! standard deviation σ·√6 and MAD = 0.6745 · that.
 
-/// Estimated 1 σ noise of `values` (NaN samples skipped); `None` with fewer than 5 samples.
+/// Estimated 1 σ noise of `values` (NaN samples skipped); `None` with fewer than three runs
+/// of three consecutive finite samples (second differences).
 pub fn estimate(values: &[f64]) -> Option<f64> {
     let mut d: Vec<f64> = values
         .windows(3)

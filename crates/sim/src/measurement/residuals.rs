@@ -14,12 +14,13 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::error::SimError;
-use crate::measurement::campaign::Campaign;
+use crate::measurement::campaign::{Campaign, Setup};
 use crate::measurement::channel::Channel;
 use crate::measurement::noise;
 use crate::measurement::regime::{Direction, Phase, classify, plateau_speed};
 use crate::measurement::simulate::{RunCommand, simulate_row, simulate_run_with};
 use crate::model::Model;
+use crate::units::km_h;
 
 /// Simulated values of one item, by (channel, sample, direction).
 type ItemValues = BTreeMap<(Channel, usize, Direction), f64>;
@@ -46,7 +47,7 @@ pub struct Label {
     pub direction: Direction,
     /// Phase (summary rows: steady).
     pub phase: Phase,
-    /// Nominal wheel speed of the item (rpm, rounded).
+    /// Nominal wheel speed of the item (rpm, rounded; NaN for a vehicle run).
     pub speed_rpm: f64,
     /// Relief pressure of the item (bar; NaN for a vehicle run).
     pub relief_bar: f64,
@@ -156,7 +157,12 @@ impl<'a> Evaluator<'a> {
             let idx: Vec<usize> = (0..n).step_by(stride).collect();
             let command = RunCommand::of(run);
             let regimes = classify(&command.smoothed);
-            let speed_rpm = rpm_label(plateau_speed(&command.smoothed));
+            // a rig run's nominal wheel speed; a road run's manoeuvre has none (a sine's
+            // "plateau" would be a number of no meaning): it is grouped by vehicle speed
+            let speed_rpm = match run.setup {
+                Setup::Rig { .. } => rpm_label(plateau_speed(&command.smoothed)),
+                Setup::Vehicle { .. } => f64::NAN,
+            };
             for c in run.data.outputs() {
                 let values = run.data.get(c).unwrap();
                 for &k in &idx {
@@ -171,10 +177,7 @@ impl<'a> Evaluator<'a> {
                         phase: regimes[k].1,
                         speed_rpm,
                         relief_bar: run.relief().map_or(f64::NAN, |p| p / 1e5),
-                        // back to the unit it was given in (30 km/h, not 30.000000000000004)
-                        vehicle_speed_km_h: run
-                            .vehicle_speed()
-                            .map_or(f64::NAN, |v| (v * 3.6 * 1e9).round() / 1e9),
+                        vehicle_speed_km_h: run.vehicle_speed().map_or(f64::NAN, km_h),
                         measured: values[k],
                         sigma: noise[&c],
                     });

@@ -8,7 +8,7 @@ use crate::error::SimError;
 use crate::measurement::campaign::{Run, Setup, Summary};
 use crate::measurement::channel::Channel;
 use crate::measurement::command::{Smoothing, command, low_pass};
-use crate::model::{Model, node_index};
+use crate::model::Model;
 use crate::profile::Profile;
 use crate::rig::{Case, Rig};
 use crate::solver::{SolverSettings, SolverStats, integrate};
@@ -116,43 +116,72 @@ pub fn run_system(
     Ok(system)
 }
 
+/// Tolerance of a road run's integration: `steer run`'s 3e-4 left the true model 0.0017° of
+/// road-wheel angle and 0.062 bar of p_L RMS from its own noise-free run (the 0.001° and
+/// 0.25 bar sensors' scale), 1e-4 leaves 0.0002° and 0.023 bar, and the test file of road runs
+/// took 29 s instead of 42 (fewer rejected steps where the valve switches).
+const VEHICLE_RUN_RTOL: f64 = 1e-4;
+
 /// Solver settings of a run: the rig file's on the rig; on the road the tractor runs' own
-/// (`steer run`'s), or the rig file's tolerance if tighter (a fit tightens it).
+/// (`steer run`'s) at [`VEHICLE_RUN_RTOL`], or the rig file's tolerance if tighter (a fit
+/// tightens it).
 fn run_solver(rig: &Rig, run: &Run) -> SolverSettings {
     match run.setup {
         Setup::Rig { .. } => rig.solver,
         Setup::Vehicle { .. } => {
             let mut s = RunOptions::default().solver;
-            s.rtol = s.rtol.min(rig.solver.rtol);
+            s.rtol = VEHICLE_RUN_RTOL.min(rig.solver.rtol);
             s
         }
     }
 }
 
 /// Left-wheel angle state (rad) at which the tractor's mean road-wheel angle is `target`
-/// (rad), the other states as in `x`: the linkage is monotonic over the travel, so bisection
-/// between the locks converges.
-fn left_wheel_for_mean(system: &System, x: &[f64], target: f64) -> f64 {
+/// (rad), the other states as in `x`. The linkage is monotonic between the locks, so bisection
+/// converges, but only between the left-wheel angles at which each wheel is still clear of its
+/// own stop (the right wheel reaches its lock first when steering right): a target beyond
+/// those is an error with the reachable range.
+fn left_wheel_for_mean(system: &System, x: &[f64], target: f64) -> Result<f64, String> {
     let k = system.load_start + lidx::WHEEL_ANGLE;
-    let mut y = x.to_vec();
-    let mut mean_at = |q: f64| {
-        y[k] = q;
-        system.tractor_flows(&y).map_or(f64::NAN, |f| f.delta_mean)
-    };
     let lock = system
         .tractor_setup()
         .map_or(1.0, |t| t.load.end_stop.max_angle);
-    let (mut lo, mut hi) = (-lock, lock);
-    let rising = mean_at(hi) > mean_at(lo);
+    let mut y = x.to_vec();
+    let mut wheels = |q: f64| {
+        y[k] = q;
+        system
+            .tractor_flows(&y)
+            .map_or((f64::NAN, f64::NAN), |f| (f.delta_mean, f.delta_right))
+    };
+    // the reachable left-wheel range, to 1/1000 of the travel
+    let steps = 1000;
+    let reachable: Vec<f64> = (0..=steps)
+        .map(|i| lock * (2.0 * i as f64 / steps as f64 - 1.0))
+        .filter(|&q| wheels(q).1.abs() <= lock)
+        .collect();
+    let (Some(&q_lo), Some(&q_hi)) = (reachable.first(), reachable.last()) else {
+        return Err("the tractor's linkage reaches no angle clear of both stops".into());
+    };
+    let (m_lo, m_hi) = (wheels(q_lo).0, wheels(q_hi).0);
+    let (least, most) = (m_lo.min(m_hi), m_lo.max(m_hi));
+    if !(least..=most).contains(&target) {
+        return Err(format!(
+            "beyond the tractor's locks: its mean road-wheel angle reaches {:.2}° to {:.2}°; check the column's zero, sign and unit",
+            least.to_degrees(),
+            most.to_degrees()
+        ));
+    }
+    let rising = m_hi > m_lo;
+    let (mut lo, mut hi) = (q_lo, q_hi);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if (mean_at(mid) < target) == rising {
+        if (wheels(mid).0 < target) == rising {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    0.5 * (lo + hi)
+    Ok(0.5 * (lo + hi))
 }
 
 /// Half-width of the window the torque's low-pass is computed over around each sample asked
@@ -226,18 +255,25 @@ pub fn simulate_run_with(
     x0[idx::SLEEVE_ANGLE] -= system.centring_neutral(&x0);
     x0[idx::COLUMN_SPEED] = smoothed[0].1;
     x0[idx::SLEEVE_SPEED] = smoothed[0].1;
+    let first_row_error = |message: String| SimError::Table {
+        path: run.data.path.clone(),
+        message: format!("row 1 (t = {} s): {message}", run.data.time[0]),
+    };
     if let Setup::Vehicle { .. } = run.setup
-        && let Some(first) = run
-            .data
-            .get(Channel::WheelAngle)
-            .and_then(|w| w.iter().find(|v| v.is_finite()))
+        && let Some(&first) = run.data.get(Channel::WheelAngle).and_then(|w| w.first())
     {
+        if !first.is_finite() {
+            return Err(first_row_error(
+                "wheel_angle_deg is masked: a road run starts with the wheels where its first sample measured them; give that cell, or drop the rows before the first measured wheel angle".into(),
+            ));
+        }
         // the wheels start where they were measured, not straight ahead, and the vehicle in
         // the steady turn of that steer angle: from straight running the front tyres' slip
         // angle would be the whole steer angle, and their aligning moment first push the
         // wheels back
         let ls = system.load_start;
-        x0[ls + lidx::WHEEL_ANGLE] = left_wheel_for_mean(&system, &x0, first.to_radians());
+        x0[ls + lidx::WHEEL_ANGLE] = left_wheel_for_mean(&system, &x0, first.to_radians())
+            .map_err(|why| first_row_error(format!("wheel_angle_deg {first}°: {why}")))?;
         if let (Some(tr), Some(fl)) = (system.tractor_setup(), system.tractor_flows(&x0)) {
             let v = tr.drive.forward_speed.max(0.5);
             let (beta, r) = tr.load.vehicle.steady_state(fl.delta_mean, v);
@@ -262,8 +298,7 @@ pub fn simulate_run_with(
         // to (the rig's runs start at rest, as the model's initial state)
         for (c, v) in &run.data.channels {
             if let (Channel::Pressure(node), Some(p)) = (c, v.first().filter(|p| p.is_finite())) {
-                let k = node_index(node.name()).expect("node names are the model's");
-                x0[idx::PRESSURES + k] = system.model.tank.pressure + p * 1e5;
+                x0[idx::PRESSURES + node.state_index()] = system.model.tank.pressure + p * 1e5;
             }
         }
     }

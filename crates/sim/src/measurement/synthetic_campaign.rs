@@ -471,13 +471,26 @@ pub fn generate_road(
     })
 }
 
-/// Write road runs `(name, forward speed m/s, data)` as a campaign in `dir`: `campaign.toml`
-/// naming `tractor` (a path written as given, relative to `dir` or absolute), with the torque
-/// noise stated as `torque_noise` N·m, and `runs/<name>.csv`. Returns the campaign file.
+/// One generated road run, as [`write_road_campaign`] writes it.
+#[derive(Debug, Clone)]
+pub struct RoadRun {
+    /// Name, e.g. `sine_30kmh`.
+    pub name: String,
+    /// Forward speed (m/s).
+    pub speed: f64,
+    /// Engine speed (rad/s).
+    pub engine_speed: f64,
+    /// The series ([`generate_road`]).
+    pub data: TimeSeries,
+}
+
+/// Write road runs as a campaign in `dir`: `campaign.toml` naming `tractor` (a path written as
+/// given, relative to `dir` or absolute), with the torque noise stated as `torque_noise` N·m,
+/// and `runs/<name>.csv`. Returns the campaign file.
 pub fn write_road_campaign(
     dir: &Path,
     tractor: &Path,
-    runs: &[(String, f64, TimeSeries)],
+    runs: &[RoadRun],
     torque_noise: f64,
     description: &str,
 ) -> Result<PathBuf, SimError> {
@@ -486,13 +499,20 @@ pub fn write_road_campaign(
         description,
         tractor.to_string_lossy()
     );
-    for (name, speed, data) in runs {
-        let csv = format!("runs/{name}.csv");
-        write_text_atomic(&dir.join(&csv), &to_csv(data))?;
-        // back to the unit it is written in (30 km/h, not 30.000000000000004)
-        let kmh = (speed * 3.6 * 1e9).round() / 1e9;
+    for r in runs {
+        let csv = format!("runs/{}.csv", r.name);
+        write_text_atomic(&dir.join(&csv), &to_csv(&r.data))?;
+        // the default is left out, so that the run is at exactly the engine speed it was made at
+        let engine = if r.engine_speed == crate::vehicle::manoeuvre::DEFAULT_ENGINE_SPEED {
+            String::new()
+        } else {
+            let rpm = (r.engine_speed * 60.0 / TAU * 1e6).round() / 1e6;
+            format!("engine_speed = \"{rpm} rpm\"\n")
+        };
         toml.push_str(&format!(
-            "\n[[run]]\nname = {name:?}\ncsv = {csv:?}\nsetup = \"vehicle\"\nvehicle_speed = \"{kmh} km/h\"\n"
+            "\n[[run]]\nname = {:?}\ncsv = {csv:?}\nsetup = \"vehicle\"\nvehicle_speed = \"{} km/h\"\n{engine}",
+            r.name,
+            crate::units::km_h(r.speed)
         ));
     }
     let path = dir.join("campaign.toml");

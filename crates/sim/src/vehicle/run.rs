@@ -328,8 +328,7 @@ pub fn run_manoeuvre_with(
         model: model.path.clone(),
         description: manoeuvre.description.clone(),
         duration_s: t_end,
-        // back to the unit it was given in: 30 km/h read as 8.33… m/s, not 30.000000000000004
-        speed_km_h: (manoeuvre.speed * 3.6 * 1e9).round() / 1e9,
+        speed_km_h: crate::units::km_h(manoeuvre.speed),
         supply_off: manoeuvre.supply_off,
         peak_torque_positive_Nm: metrics.peak_positive,
         peak_torque_negative_Nm: metrics.peak_negative,
