@@ -77,25 +77,18 @@ impl Problem<'_> {
                         },
                         &self.rig.solver,
                     )
-                    .map_err(|e| match e {
-                        // which trial failed: the fit's values are in no file yet
-                        SimError::Solver {
-                            time,
-                            reason,
-                            state,
-                        } => SimError::Solver {
-                            time,
-                            reason: format!(
-                                "{reason} (Table 2 run at {} rpm, {} bar, column friction: Coulomb {} N·m, breakaway {} N·m, viscous {} N·m·s/rad)",
+                    // which trial failed: the fit's values are in no file yet
+                    .map_err(|e| {
+                        e.in_context(|| {
+                            format!(
+                                "Table 2 run at {} rpm, {} bar, column friction: Coulomb {} N·m, breakaway {} N·m, viscous {} N·m·s/rad",
                                 TABLE2[s].0,
                                 self.relief / 1e5,
                                 f.coulomb,
                                 f.breakaway,
                                 f.viscous
-                            ),
-                            state,
-                        },
-                        other => other,
+                            )
+                        })
                     })?;
                 Ok(0.5 * (r.torque_cw + r.torque_ccw))
             })

@@ -69,6 +69,25 @@ pub enum SimError {
 }
 
 impl SimError {
+    /// A solver failure with `context()` (which run, which trial values) added to its reason:
+    /// the time and state alone do not say which of a campaign's runs, or which of a fit's
+    /// trial models, failed, and a trial's values are in no file. Other errors are returned as
+    /// they are: they already name their file.
+    pub fn in_context(self, context: impl FnOnce() -> String) -> Self {
+        match self {
+            SimError::Solver {
+                time,
+                reason,
+                state,
+            } => SimError::Solver {
+                time,
+                reason: format!("{reason} ({})", context()),
+                state,
+            },
+            other => other,
+        }
+    }
+
     /// Shorthand for a [`SimError::Value`].
     pub fn value(path: &std::path::Path, key: &str, message: impl Into<String>) -> Self {
         SimError::Value {

@@ -304,6 +304,30 @@ pub fn km_h(v: f64) -> f64 {
     (v * 3.6 * 1e9).round() / 1e9
 }
 
+/// An angular speed (rad/s) in rpm as people write it, rounded to 9 decimals like [`km_h`]:
+/// 2000 rpm read as 209.4… rad/s comes back as 2000, not 1999.9999999999998.
+pub fn rpm(w: f64) -> f64 {
+    (w * 60.0 / std::f64::consts::TAU * 1e9).round() / 1e9
+}
+
+/// `x` with at most 6 significant digits and no trailing zeros: 1.8, 72, 0.0005, 1e-9.
+fn readable(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return x.to_string();
+    }
+    let magnitude = x.abs().log10().floor();
+    if !(-4.0..=9.0).contains(&magnitude) {
+        return format!("{x:e}");
+    }
+    let decimals = (5.0 - magnitude).max(0.0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Read `q` as `kind` and check `lo <= value <= hi` (SI units); the error states the bounds.
 pub fn si_in(
     q: &Quantity,
@@ -315,16 +339,32 @@ pub fn si_in(
 ) -> Result<f64, SimError> {
     let v = q.si(kind, file, key)?;
     if v < lo || v > hi {
+        // the bounds in the unit the value was written in: "30 km/h" is not judged against
+        // [5e-1, 2e1] m/s
+        let written = match q {
+            Quantity::Text(t) => split_number(t).and_then(|(_, unit)| {
+                let factor = kind.factor(unit)?;
+                (!unit.is_empty()).then(|| {
+                    format!(
+                        "; allowed {} {unit} to {} {unit}",
+                        readable(lo / factor),
+                        readable(hi / factor)
+                    )
+                })
+            }),
+            Quantity::Number(_) => None,
+        };
         return Err(SimError::value(
             file,
             key,
             format!(
-                "{} is out of bounds [{lo:e}, {hi:e}] (SI units, {})",
+                "{} is out of bounds [{lo:e}, {hi:e}] (SI units, {}){}",
                 match q {
                     Quantity::Text(t) => t.clone(),
                     Quantity::Number(x) => x.to_string(),
                 },
-                kind.name()
+                kind.name(),
+                written.unwrap_or_default()
             ),
         ));
     }
@@ -358,10 +398,32 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing unit"), "{e}");
-        let e = si_in(&q("300 km/h"), Kind::Speed, p, "s", 0.0, 20.0)
+        let e = si_in(&q("300 km/h"), Kind::Speed, p, "s", 0.5, 20.0)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("out of bounds"), "{e}");
+        // the bounds also in the unit the value was written in
+        assert!(
+            e.contains("out of bounds") && e.contains("allowed 1.8 km/h to 72 km/h"),
+            "{e}"
+        );
+        let e = si_in(&q("5 bar"), Kind::Pressure, p, "s", 1e6, 2e7)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("allowed 10 bar to 200 bar"), "{e}");
+    }
+
+    #[test]
+    fn bounds_read_as_people_write_numbers() {
+        assert_eq!(readable(1.8), "1.8");
+        assert_eq!(readable(72.0), "72");
+        assert_eq!(readable(0.5 * 3.6), "1.8");
+        assert_eq!(readable(20.0 / (1.0 / 3.6)), "72");
+        assert_eq!(readable(4000.0), "4000");
+        assert_eq!(readable(0.0005), "0.0005");
+        assert_eq!(readable(-2.5), "-2.5");
+        assert_eq!(readable(1e-9), "1e-9");
+        assert_eq!(readable(0.0), "0");
+        assert_eq!(readable(1.0 / 3.0), "0.333333");
     }
 
     fn q(s: &str) -> Quantity {

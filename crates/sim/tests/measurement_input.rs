@@ -356,3 +356,40 @@ fn a_relative_torque_uncertainty_weights_each_row_by_its_mean() {
     // the same row with an absolute uncertainty is fine
     assert!(load("0.01 N·m").is_ok());
 }
+
+/// A solver failure in a campaign names the run (its CSV, or the summary table's line and
+/// condition) and the trial model's free parameters, besides the time and the state: a fit's
+/// trial values are in no file, and the time alone does not say which of the runs failed.
+#[test]
+fn a_solver_failure_names_the_run_and_the_trial() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let model = hydrosteer_sim::model::Model::load(&repo.join("sim/models/baseline.toml")).unwrap();
+    for (campaign, names) in [
+        (
+            "sim/campaigns/table2.toml",
+            ["table2.csv line ", " rpm, 100 bar, model with "],
+        ),
+        (
+            "sim/campaigns/synthetic/campaign.toml",
+            ["run \"", ".csv, model with "],
+        ),
+    ] {
+        let mut c = Campaign::load(&repo.join(campaign)).unwrap();
+        // too few steps for any run: every one fails, and the first failure is reported
+        c.rig.solver.max_steps = 20;
+        let e = hydrosteer_sim::measurement::compare::compare(&c, &model)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("solver failed at t = ")
+                && names.iter().all(|n| e.contains(n))
+                && e.contains(&format!(
+                    "column_friction.coulomb = {:.6} N·m, column_friction.viscous = {:.6} N·m·s/rad",
+                    model.column_friction.coulomb, model.column_friction.viscous
+                ))
+                && e.contains("state: "),
+            "{campaign}: {e}"
+        );
+    }
+}

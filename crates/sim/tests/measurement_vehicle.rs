@@ -297,6 +297,20 @@ fn vehicle_runs_and_road_channels_are_checked_on_loading() {
         ),
     );
     assert!(e.contains("run[0].vehicle_speed"), "{e}");
+    // a speed beyond the manoeuvres' range, with the range in the unit it was written in
+    let e = load_error(
+        d,
+        &format!(
+            "tractor = \"{}\"\n{run}setup = \"vehicle\"\nvehicle_speed = \"100 km/h\"\n",
+            tractor.display()
+        ),
+    );
+    assert!(
+        e.contains("run[0].vehicle_speed")
+            && e.contains("out of bounds")
+            && e.contains("allowed 1.8 km/h to 72 km/h"),
+        "{e}"
+    );
     // a rig run in a campaign without a rig file
     let e = load_error(
         d,
@@ -407,4 +421,52 @@ fn a_road_run_must_start_with_a_wheel_angle_the_tractor_can_reach() {
             "{cell:?}: {e}"
         );
     }
+}
+
+/// A road run without `wheel_angle_deg` starts the model's wheels straight ahead: the
+/// campaign says so, naming the run and its file, since no other channel tells whether the
+/// record began in a turn; with the channel nothing is said, and a rig run never warns.
+#[test]
+fn a_road_run_without_the_wheel_angle_is_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let tractor = common::repo().join("sim/models/tractor.toml");
+    let rig = common::repo().join("sim/rig/table1.toml");
+    let rows = "0,0,0,0\n0.01,0.1,0.1,0\n0.02,0.2,0.1,0\n0.03,0.3,0.1,0\n";
+    write(
+        d,
+        "with.csv",
+        &format!("time_s,sw_angle_deg,sw_torque_Nm,wheel_angle_deg\n{rows}"),
+    );
+    write(
+        d,
+        "without.csv",
+        &format!("time_s,sw_angle_deg,sw_torque_Nm,p_L_bar\n{rows}"),
+    );
+    let vehicle = |name: &str, csv: &str| {
+        format!(
+            "[[run]]\nname = \"{name}\"\ncsv = \"{csv}\"\nsetup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n"
+        )
+    };
+    let c = Campaign::load(&write(
+        d,
+        "c.toml",
+        &format!(
+            "rig = \"{}\"\ntractor = \"{}\"\n[noise]\nsw_torque_Nm = \"0.01 N·m\"\np_L_bar = \"0.2 bar\"\nwheel_angle_deg = \"0.02 deg\"\n{}{}[[run]]\nname = \"on_the_rig\"\ncsv = \"without.csv\"\nrelief = \"100 bar\"\n",
+            rig.display(),
+            tractor.display(),
+            vehicle("turned", "with.csv"),
+            vehicle("unknown", "without.csv")
+        ),
+    ))
+    .unwrap();
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+    let w = &c.warnings[0];
+    assert!(
+        w.contains("run \"unknown\"")
+            && w.contains("without.csv")
+            && w.contains("no wheel_angle_deg")
+            && w.contains("straight ahead"),
+        "{w}"
+    );
 }

@@ -34,6 +34,57 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// What each run and summary table of a campaign was simulated as (its setup, in the units a
+/// campaign file is written in), for the JSON summaries: a report read later must say which
+/// rig pressure, vehicle speed or tractor each error belongs to.
+pub fn setups_json(campaign: &Campaign) -> serde_json::Value {
+    use hydrosteer_sim::measurement::campaign::Setup;
+    let runs = campaign.runs.iter().map(|r| {
+        let setup = match &r.setup {
+            Setup::Rig { relief } => serde_json::json!({
+                "setup": "rig",
+                "rig": campaign.rig.path.display().to_string(),
+                "relief_bar": relief / 1e5,
+                "supply_flow_L_min": r.supply_flow.map(|q| q * 60_000.0),
+            }),
+            Setup::Vehicle {
+                speed,
+                engine_speed,
+                tractor,
+            } => serde_json::json!({
+                "setup": "vehicle",
+                "tractor": tractor.path.display().to_string(),
+                "vehicle_speed_km_h": hydrosteer_sim::units::km_h(*speed),
+                "engine_speed_rpm": hydrosteer_sim::units::rpm(*engine_speed),
+            }),
+        };
+        let (t0, t1) = (r.data.time[0], r.data.time[r.data.time.len() - 1]);
+        serde_json::json!({
+            "run": r.name,
+            "csv": r.data.path.display().to_string(),
+            "samples": r.data.time.len(),
+            "duration_s": t1 - t0,
+            "channels": r.data.outputs().iter().map(|c| c.column()).collect::<Vec<_>>(),
+            "held_out": r.held_out,
+            "simulated_as": setup,
+        })
+    });
+    let summaries = campaign.summaries.iter().map(|s| {
+        serde_json::json!({
+            "summary": s.name,
+            "table": s.table.path.display().to_string(),
+            "rows": s.table.rows.len(),
+            "held_out": s.held_out,
+            "simulated_as": {
+                "setup": "rig",
+                "rig": campaign.rig.path.display().to_string(),
+                "supply_flow_L_min": s.supply_flow.map(|q| q * 60_000.0),
+            },
+        })
+    });
+    serde_json::Value::Array(runs.chain(summaries).collect())
+}
+
 /// Noise and masking facts of a campaign for the JSON summaries.
 pub fn campaign_json(
     campaign: &Campaign,
@@ -41,6 +92,8 @@ pub fn campaign_json(
 ) -> serde_json::Value {
     serde_json::json!({
         "campaign": campaign.path.display().to_string(),
+        "runs": setups_json(campaign),
+        "warnings": campaign.warnings,
         "noise": ev.noise.iter().map(|(c, s)| serde_json::json!({
             "channel": c.column(), "sigma": s, "unit": c.unit(), "source": ev.noise_source[c],
         })).collect::<Vec<_>>(),
@@ -61,6 +114,7 @@ pub fn campaign_json(
 pub fn run(args: Args) -> Result<(), String> {
     let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
     let model = Model::load(&args.model).map_err(|e| e.to_string())?;
+    warn_of(&campaign);
     let c = crate::progress::counting_runs("compare", || compare(&campaign, &model))
         .map_err(|e| e.to_string())?;
     let (_, sums) = names(&campaign);
@@ -90,6 +144,13 @@ pub fn run(args: Args) -> Result<(), String> {
         &serde_json::to_string_pretty(&json).unwrap(),
     )
     .map_err(|e| e.to_string())
+}
+
+/// Print what the campaign's data leave the model to assume ([`Campaign::warnings`]).
+pub fn warn_of(campaign: &Campaign) {
+    for w in &campaign.warnings {
+        note!("steer: warning: {w}");
+    }
 }
 
 // ---- shared report writers (also used by cmd_diagnose and cmd_fit) ----

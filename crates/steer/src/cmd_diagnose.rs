@@ -48,6 +48,7 @@ pub fn fitted_json(p: &Fitted) -> serde_json::Value {
 pub fn run(args: Args) -> Result<(), String> {
     let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
     let model = Model::load(&args.model).map_err(|e| e.to_string())?;
+    crate::cmd_compare::warn_of(&campaign);
     let mut opts = DiagnoseOptions::default();
     opts.fit.max_points = args.max_points;
     opts.search_orbit = match args.search_orbit.as_str() {
@@ -89,6 +90,8 @@ pub fn run(args: Args) -> Result<(), String> {
     let json = serde_json::json!({
         "model": args.model.display().to_string(),
         "campaign": campaign.path.display().to_string(),
+        "runs": crate::cmd_compare::setups_json(&campaign),
+        "warnings": campaign.warnings,
         "statement": d.statement,
         "named": d.named,
         "confidence": d.confidence.label(),

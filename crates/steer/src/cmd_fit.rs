@@ -139,7 +139,7 @@ pub fn run(args: Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     }
     let (c0, c1) = f.criteria;
-    let mut warnings = Vec::new();
+    let mut warnings = campaign.warnings.clone();
     if c1.bic - c0.bic > -10.0 {
         warnings.push(format!(
             "BIC improves by only {:.1} (< 10): the added parameters are not clearly supported; the fit may be over-fitting",
@@ -174,6 +174,8 @@ pub fn run(args: Args) -> Result<(), String> {
     };
     let json = serde_json::json!({
         "model": args.model.display().to_string(),
+        "campaign": campaign.path.display().to_string(),
+        "runs": crate::cmd_compare::setups_json(&campaign),
         "with": args.with,
         "parameters": f.parameters.iter().map(fitted_json).collect::<Vec<_>>(),
         "criteria": {

@@ -51,6 +51,20 @@ fn compare_and_fit_on_table2_write_their_outputs() {
     for f in ["errors.csv", "summary.json", "summary_rows.csv"] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // the summary table is recorded as simulated on the campaign's rig
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let table = &summary["measurement"]["runs"][0];
+    assert_eq!(table["summary"], "table2", "{table}");
+    assert_eq!(table["rows"], 4, "{table}");
+    assert_eq!(table["simulated_as"]["setup"], "rig", "{table}");
+    assert!(
+        table["simulated_as"]["rig"]
+            .as_str()
+            .unwrap()
+            .ends_with("short_rig.toml"),
+        "{table}"
+    );
     let out = dir.path().join("fit");
     let o = steer(&[
         "fit",
@@ -80,6 +94,7 @@ fn compare_and_fit_on_table2_write_their_outputs() {
         json["criteria"]["after"]["weighted_rss"].as_f64().unwrap()
             < json["criteria"]["before"]["weighted_rss"].as_f64().unwrap()
     );
+    assert_eq!(json["runs"][0]["simulated_as"]["setup"], "rig", "{json}");
 }
 
 #[test]
@@ -301,4 +316,21 @@ fn compare_on_the_shipped_road_campaign_finds_the_direction_dependent_torque() {
     }
     let errors = std::fs::read_to_string(out.join("errors.csv")).unwrap();
     assert!(errors.contains("vehicle speed,30 km/h"), "{errors}");
+    // the summary says what the run was simulated as, in the campaign file's units
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let run = &summary["measurement"]["runs"][0];
+    assert_eq!(run["run"], "sine_30kmh", "{run}");
+    assert_eq!(run["samples"], 2101, "{run}");
+    let setup = &run["simulated_as"];
+    assert_eq!(setup["setup"], "vehicle", "{setup}");
+    assert_eq!(setup["vehicle_speed_km_h"], 30.0, "{setup}");
+    assert_eq!(setup["engine_speed_rpm"], 2000.0, "{setup}");
+    assert!(
+        setup["tractor"].as_str().unwrap().ends_with("tractor.toml"),
+        "{setup}"
+    );
+    // the run measures the road-wheel angle: nothing is assumed about its start
+    assert_eq!(summary["measurement"]["warnings"], serde_json::json!([]));
+    assert!(!err.contains("warning"), "{err}");
 }

@@ -211,6 +211,9 @@ pub struct Campaign {
     pub summaries: Vec<Summary>,
     /// Stated noise per channel (column unit).
     pub noise: BTreeMap<Channel, f64>,
+    /// What the campaign's data leave the model to assume, for the reports
+    /// ([`start_warnings`]).
+    pub warnings: Vec<String>,
 }
 
 fn missing_policy(s: &Option<String>, f: &Path, key: &str) -> Result<Option<Missing>, SimError> {
@@ -557,6 +560,7 @@ impl Campaign {
                 "the campaign lists no [[run]] and no [[summary]]",
             ));
         }
+        let warnings = start_warnings(&runs);
         Ok(Self {
             path: path.to_path_buf(),
             description: raw.description.unwrap_or_default(),
@@ -565,8 +569,30 @@ impl Campaign {
             runs,
             summaries,
             noise,
+            warnings,
         })
     }
+}
+
+/// Warnings for road runs without `wheel_angle_deg`, whose wheels the model starts straight
+/// ahead: right only for a record that starts going straight (cut 2 s into the shipped road
+/// run, 1.7° into the turn, p_L's RMS error went from 0.50 to 1.56 bar without the channel).
+/// Nothing else in the data tells: the steering wheel has no fixed angle for straight ahead
+/// (the orbit's leakage moves it), and in a self-aligning return the cylinders' pressures are
+/// as low as going straight (0.3 bar apart at that cut, with the wheels at 1.7°).
+fn start_warnings(runs: &[Run]) -> Vec<String> {
+    runs.iter()
+        .filter(|r| {
+            matches!(r.setup, Setup::Vehicle { .. }) && r.data.get(Channel::WheelAngle).is_none()
+        })
+        .map(|r| {
+            format!(
+                "run {:?} ({}) has no wheel_angle_deg: the model starts its wheels straight ahead, which is right only if the record starts while going straight; add the road-wheel angle to start a record taken in a turn",
+                r.name,
+                r.data.path.display()
+            )
+        })
+        .collect()
 }
 
 /// A rig run or summary table in a campaign that names no rig file (`road`: the run states a

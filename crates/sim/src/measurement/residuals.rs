@@ -16,9 +16,9 @@ use rayon::prelude::*;
 use crate::error::SimError;
 use crate::measurement::campaign::{Campaign, Setup};
 use crate::measurement::channel::Channel;
-use crate::measurement::noise;
 use crate::measurement::regime::{Direction, Phase, classify, plateau_speed};
 use crate::measurement::simulate::{RunCommand, simulate_row, simulate_run_with};
+use crate::measurement::{noise, parameters};
 use crate::model::Model;
 use crate::units::km_h;
 
@@ -286,7 +286,17 @@ impl<'a> Evaluator<'a> {
                             run,
                             &self.samples[&r],
                             &self.commands[&r],
-                        )?;
+                        )
+                        .map_err(|e| {
+                            e.in_context(|| {
+                                format!(
+                                    "run {:?} of {}, {}",
+                                    run.name,
+                                    run.data.path.display(),
+                                    trial(&models[m])
+                                )
+                            })
+                        })?;
                         for (c, v) in &sim.channels {
                             for (k, x) in sim.samples.iter().zip(v) {
                                 out.insert((*c, *k, Direction::Still), *x);
@@ -294,7 +304,20 @@ impl<'a> Evaluator<'a> {
                         }
                     }
                     Item::Row(s, r) => {
-                        let sim = simulate_row(rig, &models[m], &self.campaign.summaries[s], r)?;
+                        let summary = &self.campaign.summaries[s];
+                        let sim = simulate_row(rig, &models[m], summary, r).map_err(|e| {
+                            let row = &summary.table.rows[r];
+                            e.in_context(|| {
+                                format!(
+                                    "{} line {}: {} rpm, {} bar, {}",
+                                    summary.table.path.display(),
+                                    row.line,
+                                    crate::units::rpm(row.speed),
+                                    row.relief / 1e5,
+                                    trial(&models[m])
+                                )
+                            })
+                        })?;
                         out.insert((Channel::SwTorque, 0, Direction::Clockwise), -sim.torque_cw);
                         out.insert(
                             (Channel::SwTorque, 0, Direction::Anticlockwise),
@@ -357,6 +380,16 @@ impl<'a> Evaluator<'a> {
             .map(|s| self.weigh(s))
             .collect())
     }
+}
+
+/// The values of a model's free parameters ([`parameters::baseline_and_effects`]) in their
+/// display units, to name the trial of a fit whose run failed.
+fn trial(model: &Model) -> String {
+    let values: Vec<String> = parameters::baseline_and_effects(model)
+        .iter()
+        .map(|p| format!("{} = {:.6} {}", p.key, p.value / p.factor, p.unit))
+        .collect();
+    format!("model with {}", values.join(", "))
 }
 
 impl PartialOrd for Item {

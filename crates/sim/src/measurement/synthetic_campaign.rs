@@ -506,7 +506,7 @@ pub fn write_road_campaign(
         let engine = if r.engine_speed == crate::vehicle::manoeuvre::DEFAULT_ENGINE_SPEED {
             String::new()
         } else {
-            let rpm = (r.engine_speed * 60.0 / TAU * 1e6).round() / 1e6;
+            let rpm = crate::units::rpm(r.engine_speed);
             format!("engine_speed = \"{rpm} rpm\"\n")
         };
         toml.push_str(&format!(
