@@ -357,6 +357,24 @@ fn table_path(model: &Path, rel: &str) -> PathBuf {
     model.parent().unwrap_or(Path::new(".")).join(rel)
 }
 
+/// The table `rel` of model file `model` under `key`, which must exist: a model copied to
+/// another folder keeps paths that resolve from its new place, so the error names the model
+/// file, the key, the path as written and where it led.
+fn existing_table(model: &Path, key: &str, rel: &str) -> Result<PathBuf, SimError> {
+    let p = table_path(model, rel);
+    if p.is_file() {
+        return Ok(p);
+    }
+    Err(SimError::value(
+        model,
+        key,
+        format!(
+            "\"{rel}\" resolves to {}, which is not a file: a path in a model file is relative to the model file's folder; fix the path (or keep the edited copy beside the file it came from), or generate the table with `flowareas` (README)",
+            std::path::absolute(&p).unwrap_or(p.clone()).display()
+        ),
+    ))
+}
+
 impl Model {
     /// Whether a rig relief cracking at `relief` (Pa) can open on this model: P is capped at
     /// the supply's max_pressure, so L and R never reach a relief at or above it, and the run
@@ -448,10 +466,10 @@ impl Model {
                 1e5,
             )?,
         };
-        let vt_path = table_path(f, &raw.valve.table);
+        let vt_path = existing_table(f, "valve.table", &raw.valve.table)?;
         checked(&vt_path)?;
         let valve_table = ValveTable::read(&vt_path)?;
-        let spring_path = table_path(f, &raw.valve.spring);
+        let spring_path = existing_table(f, "valve.spring", &raw.valve.spring)?;
         let spring = LeafSpring::read(&spring_path)?;
         let pin = PinStop {
             max_angle: si_in(
@@ -539,7 +557,7 @@ impl Model {
         }
         let mut orbits = Vec::new();
         for (name, o) in &raw.orbit {
-            let p = table_path(f, &o.table);
+            let p = existing_table(f, &format!("orbit.{name}.table"), &o.table)?;
             checked(&p)?;
             let table = OrbitTable::read(&p)?;
             let model = match &o.model {

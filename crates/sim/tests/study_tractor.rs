@@ -460,3 +460,48 @@ fn a_parameter_file_edit_regenerates_meshes_and_table() {
         .unwrap();
     assert!(lt.max_abs_diff_mm2 < 1e-3, "{lt:?}");
 }
+
+/// A parameter-file edit regenerates the OBJ copies beside the STLs too (an OBJ left from
+/// the old parameters gave a table up to 1.5 mm² off the regenerated one), and says that the
+/// table's pictures show the old table.
+#[test]
+fn a_regeneration_keeps_the_obj_copies_and_names_the_stale_pictures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let tractor = copy_tree(tmp.path());
+    for (sub, name) in [
+        ("meshes", "spool.obj"),
+        ("meshes", "sleeve.obj"),
+        ("areas", "rotary_valve.svg"),
+        ("areas", "rotary_valve.png"),
+    ] {
+        std::fs::copy(repo().join(sub).join(name), tmp.path().join(sub).join(name)).unwrap();
+    }
+    ensure_tables_fresh_report(&tractor).unwrap();
+    let params = tmp.path().join("meshes/reference_valve.toml");
+    let text = std::fs::read_to_string(&params).unwrap();
+    std::fs::write(
+        &params,
+        text.replace("angle_min = \"5.093 deg\"", "angle_min = \"5.593 deg\"")
+            .replace("angle_max = \"19.593 deg\"", "angle_max = \"20.093 deg\""),
+    )
+    .unwrap();
+    let r = ensure_tables_fresh_report(&tractor).unwrap();
+    for name in ["spool.stl", "spool.obj", "sleeve.obj", "rotary_valve.csv"] {
+        assert!(
+            r.regenerated.iter().any(|p| p.ends_with(name)),
+            "{name}: {r:?}"
+        );
+    }
+    // the OBJ is the regenerated STL's mesh: the same vertex count
+    let stl = std::fs::read(tmp.path().join("meshes/spool.stl")).unwrap();
+    let triangles = u32::from_le_bytes(stl[80..84].try_into().unwrap()) as usize;
+    let obj = std::fs::read_to_string(tmp.path().join("meshes/spool.obj")).unwrap();
+    let faces = obj.lines().filter(|l| l.starts_with("f ")).count();
+    assert_eq!(faces, triangles);
+    assert!(
+        r.notes.iter().any(|n| n.contains("rotary_valve.svg")
+            && n.contains("rotary_valve.png")
+            && n.contains("flowareas plot")),
+        "{r:?}"
+    );
+}

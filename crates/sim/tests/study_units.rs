@@ -268,6 +268,24 @@ values = [0.5, 2.0]
         assert_eq!((&a.id, &a.key, &a.series), (&b.id, &b.key, &b.series));
     }
     assert_eq!(metrics_csv(&all, &[]), metrics_csv(&merged, &[]));
+    // a failed variant keeps its place among the rows (it was appended after the others)
+    let without_v002: Vec<_> = all.iter().filter(|r| r.id != "v002").cloned().collect();
+    let failure = (
+        "v002".to_string(),
+        "v002's name".to_string(),
+        "x".to_string(),
+    );
+    let text = metrics_csv(&without_v002, std::slice::from_ref(&failure));
+    let ids: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        ids,
+        ["v000", "v001", "v002", "v003", "v004", "v005", "v006"],
+        "{text}"
+    );
     let out = dir.path().join("merged");
     write_report(&out, title, &merged, &[]).unwrap();
     for f in ["metrics.csv", "summary.txt"] {

@@ -194,14 +194,25 @@ pub fn run(args: Args) -> Result<(), String> {
         ]
         .contains(&d.metric.as_str())
     }) {
-        say!(
-            "{}: {} A {:.4} B {:.4} ({:+.1} %)",
-            d.manoeuvre,
-            d.metric,
-            d.a,
-            d.b,
-            d.change_percent
-        );
+        if d.a.is_finite() && d.b.is_finite() {
+            say!(
+                "{}: {} A {:.4} B {:.4} ({:+.1} %)",
+                d.manoeuvre,
+                d.metric,
+                d.a,
+                d.b,
+                d.change_percent
+            );
+        } else {
+            // a manoeuvre without a complete cycle or a sign change has no such metric
+            say!(
+                "{}: {}: not applicable to this manoeuvre (A {}, B {})",
+                d.manoeuvre,
+                d.metric,
+                d.a,
+                d.b
+            );
+        }
     }
     for p in written {
         say!("wrote {}", p.display());

@@ -8,7 +8,7 @@ use std::time::Instant;
 use hydrosteer_sim::study::freshness::ensure_tables_fresh_report;
 use hydrosteer_sim::study::materialise::Base;
 use hydrosteer_sim::study::report::{Failure, write_report};
-use hydrosteer_sim::study::runner::run_variants;
+use hydrosteer_sim::study::runner::{check_sweep, run_variants};
 use hydrosteer_sim::study::shard::{Shard, merge, write_shard};
 use hydrosteer_sim::study::simulate::simulate_tractor;
 use hydrosteer_sim::study::sweep_file::SweepFile;
@@ -98,6 +98,7 @@ pub fn run(args: Args) -> Result<(), String> {
     }
     let base = Base::load(&sweep.tractor, &sweep.manoeuvre, sweep.geometry.as_deref())
         .map_err(|e| e.to_string())?;
+    check_sweep(&base, &sweep).map_err(|e| e.to_string())?;
     let owned = shard.select(&sweep.variants());
     let cache = args.cache.clone().unwrap_or_else(|| args.out.join("cache"));
     let bar = crate::progress::Bar::new(owned.len(), "variants");

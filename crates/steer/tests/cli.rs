@@ -157,7 +157,16 @@ fn negative_volume_is_rejected() {
 fn missing_table_is_an_error() {
     let dir = tree();
     std::fs::remove_file(dir.path().join("areas/orbit_60.csv")).unwrap();
-    expect_failure(dir.path(), &["orbit_60.csv", "not found"]);
+    // the model file and its key, the path as written and where it led
+    expect_failure(
+        dir.path(),
+        &[
+            "baseline.toml",
+            "orbit.small.table",
+            "\"../../areas/orbit_60.csv\" resolves to",
+            "not a file",
+        ],
+    );
 }
 
 #[test]

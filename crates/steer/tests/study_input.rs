@@ -237,3 +237,83 @@ fn an_infinite_sweep_value_is_refused_with_its_key() {
         assert!(!out.exists());
     }
 }
+
+/// Every value of a sweep is checked against the files it changes before anything runs: a
+/// misspelt key, a wrong unit, a value out of bounds or a duplicate parameter name is one
+/// error naming the sweep file and the key (not one failed run per variant, after the
+/// baseline's run, each naming a file in the cache), and nothing is written.
+#[test]
+fn a_sweep_value_the_base_files_refuse_is_one_error_before_any_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let man = short_sine(tmp.path(), "short", "75 deg");
+    let head = format!(
+        "tractor = \"{}\"\nmanoeuvre = \"{}\"\n",
+        abs("sim/models/tractor.toml").display(),
+        man.display()
+    );
+    let param = |keys: &str, op: &str, values: &str| {
+        format!(
+            "[[parameter]]\nname = \"p\"\nkeys = [{keys}]\nop = \"{op}\"\nvalues = [{values}]\n"
+        )
+    };
+    for (body, key, said) in [
+        (
+            param("\"model.column.friction.coulombb\"", "scale", "0.5, 2.0"),
+            "parameter[0]",
+            "if it is misspelt, its table has breakaway, coulomb",
+        ),
+        (
+            param("\"model.column.friction.coulombb\"", "set", "\"0.5 N·m\""),
+            "parameter[0]",
+            "unknown field `coulombb`",
+        ),
+        (
+            param("\"model.column.friction.coulomb\"", "set", "\"0.5 bar\""),
+            "parameter[0]",
+            "not a unit of torque",
+        ),
+        (
+            param("\"model.column.friction.coulomb\"", "set", "\"-1 N·m\""),
+            "parameter[0]",
+            "out of bounds",
+        ),
+        (
+            format!(
+                "[fixed]\n\"manoeuvre.durration\" = \"5 s\"\n{}",
+                param("\"spring.scale\"", "set", "0.5")
+            ),
+            "fixed.\"manoeuvre.durration\"",
+            "unknown field `durration`",
+        ),
+        (
+            format!(
+                "{}{}",
+                param("\"spring.scale\"", "set", "0.5"),
+                param("\"spring.stiffness\"", "set", "0.5")
+            ),
+            "parameter[1].name",
+            "also the name of parameter[0]",
+        ),
+    ] {
+        let p = tmp.path().join("sweep.toml");
+        std::fs::write(&p, format!("{head}{body}")).unwrap();
+        let out = tmp.path().join("o");
+        let started = std::time::Instant::now();
+        let e = failed(&steer(&[
+            "sweep",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert!(
+            e.contains("sweep.toml") && e.contains(&format!("key `{key}`")) && e.contains(said),
+            "{body}: {e}"
+        );
+        // one message, and from the check, not from a run (a run folder names the cache)
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+        assert!(!e.contains("cache"), "{e}");
+        assert!(!out.exists(), "{body}: output written");
+        // the check loads files and runs nothing (a run of the 3 s sine takes about 0.3 s)
+        println!("{key}: refused in {:.2} s", started.elapsed().as_secs_f64());
+    }
+}

@@ -89,11 +89,18 @@ fn hash_file(p: &Path) -> Result<String, SimError> {
 }
 
 /// Generate the reference valve of `params` into `out` (spool.stl, sleeve.stl, the manifest,
-/// no OBJ) and record the provenance in `out/valve.synth.json`; returns the files written.
+/// and the OBJ copies if `out` has them: `flowareas synth` writes both, and an OBJ left from
+/// the old parameters would give another table than the regenerated one) and record the
+/// provenance in `out/valve.synth.json`; returns the files written.
 pub fn synthesise_reference_valve(params: &Path, out: &Path) -> Result<Vec<PathBuf>, SimError> {
     let text = std::fs::read_to_string(params).map_err(|e| io(params, e))?;
     let p = ValveParams::parse(params, &text).map_err(|e| geo(params, e))?;
-    let opts = SynthOptions::default();
+    let opts = SynthOptions {
+        write_obj: ["spool.obj", "sleeve.obj"]
+            .iter()
+            .any(|f| out.join(f).is_file()),
+        ..SynthOptions::default()
+    };
     let v = valve::reference_valve(&p, &opts).map_err(|e| geo(params, e))?;
     let written = valve::write_reference_valve(&v, out, &opts).map_err(|e| geo(out, e))?;
     write_synth_record(params, out, &text, &written)?;
@@ -329,7 +336,29 @@ pub fn ensure_tables_fresh_report(model_path: &Path) -> Result<FreshnessReport, 
         }
         match check_table(table) {
             Ok(_) => {}
-            Err(SimError::StaleTable { .. }) => report.regenerated.extend(regenerate(table)?),
+            Err(SimError::StaleTable { .. }) => {
+                report.regenerated.extend(regenerate(table)?);
+                // the pictures `flowareas plot` drew of the old table stay behind
+                let stem = table.file_stem().unwrap_or_default().to_string_lossy();
+                let pictures: Vec<PathBuf> = ["svg", "png"]
+                    .iter()
+                    .map(|e| table.with_extension(e))
+                    .chain([table.with_file_name(format!("{stem}_panels.svg"))])
+                    .filter(|p| p.is_file())
+                    .collect();
+                if !pictures.is_empty() {
+                    report.notes.push(format!(
+                        "{} still show the table before it was regenerated: run `flowareas plot {} --out {}` to draw them again",
+                        pictures
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        table.display(),
+                        table.parent().unwrap_or(Path::new(".")).display()
+                    ));
+                }
+            }
             Err(e) => return Err(e),
         }
     }

@@ -107,7 +107,106 @@ fn set_str(doc: &mut toml::Table, path: &str, s: &str) {
         .expect("a path that was just read");
 }
 
+/// The document override of a change: its value set, added or scaling.
+fn doc_op(c: &Change, file: &Path, path: &str) -> Result<Op, SimError> {
+    Ok(match c.op {
+        OpKind::Set => Op::Set(c.value.clone()),
+        OpKind::Add | OpKind::Scale => {
+            let q = QuantityText::from_value(&c.value).ok_or_else(|| {
+                SimError::value(file, path, format!("{} is not a number", c.value))
+            })?;
+            if c.op == OpKind::Add {
+                Op::Add(q)
+            } else {
+                Op::Scale(q)
+            }
+        }
+    })
+}
+
 impl Base {
+    /// Check `changes` without running or meshing anything: the documents as they change
+    /// them must load with the ordinary loaders (every key, unit and bound of a model,
+    /// tractor or manoeuvre file), the table transforms must apply, and a changed geometry
+    /// file must parse. Costs a few milliseconds: a sweep checks every value before its first
+    /// run, so that a misspelt key is one error instead of one failed run per variant.
+    pub fn check(&self, changes: &[Change]) -> Result<(), String> {
+        let is_geometry = |c: &&Change| {
+            matches!(
+                c.target,
+                Target::Doc {
+                    doc: Doc::Geometry,
+                    ..
+                }
+            )
+        };
+        if let Some((gp, doc)) = &self.geometry {
+            let mut geometry = doc.clone();
+            let mut changed = false;
+            for c in changes.iter().filter(is_geometry) {
+                if let Target::Doc { path, .. } = &c.target {
+                    let op = doc_op(c, gp, path).map_err(|e| e.to_string())?;
+                    overrides::apply(&mut geometry, path, &op)
+                        .map_err(|m| format!("{}: key `{path}`: {m}", gp.display()))?;
+                    changed = true;
+                }
+            }
+            if changed {
+                let text = toml::to_string(&geometry).map_err(|e| e.to_string())?;
+                hydrosteer_geometry::valve::ValveParams::parse(gp, &text)
+                    .map_err(|e| format!("{} as this change writes it: {e}", gp.display()))?;
+            }
+        }
+        let rest: Vec<Change> = changes
+            .iter()
+            .filter(|c| !is_geometry(c))
+            .cloned()
+            .collect();
+        let plain = Base {
+            generate_geometry: false,
+            geometry: None,
+            hashes: Mutex::new(HashMap::new()),
+            tractor_path: self.tractor_path.clone(),
+            tractor_doc: self.tractor_doc.clone(),
+            model_path: self.model_path.clone(),
+            model_doc: self.model_doc.clone(),
+            manoeuvre_path: self.manoeuvre_path.clone(),
+            manoeuvre_doc: self.manoeuvre_doc.clone(),
+        };
+        let tmp = tempfile::tempdir().map_err(|e| format!("a temporary folder: {e}"))?;
+        let loaded = || -> Result<(), SimError> {
+            plain
+                .materialise(&rest, Path::new("unused: no geometry is generated"))?
+                .write(tmp.path())?;
+            crate::model::Model::load(&tmp.path().join("model.toml"))?;
+            crate::vehicle::config::TractorConfig::load(&tmp.path().join("tractor.toml"))?;
+            crate::vehicle::manoeuvre::Manoeuvre::load(&tmp.path().join("manoeuvre.toml"))?;
+            Ok(())
+        };
+        // the loaders' messages name the checked copy: name the base file instead
+        loaded().map_err(|e| {
+            let mut text = e.to_string();
+            for (name, base) in [
+                ("model.toml", &self.model_path),
+                ("tractor.toml", &self.tractor_path),
+                ("manoeuvre.toml", &self.manoeuvre_path),
+            ] {
+                text = text.replace(
+                    &tmp.path().join(name).display().to_string(),
+                    &format!("{} as this change writes it", base.display()),
+                );
+            }
+            // a line and column of the rewritten copy point nowhere in the base file
+            if let Some(at) = text.find(" as this change writes it: line ")
+                && let Some(end) = text[at + 32..].find(": ")
+            {
+                let start = at + " as this change writes it".len();
+                text.replace_range(start..at + 32 + end, "");
+            }
+            text
+        })
+    }
+
     /// Read the tractor (and its base model), the manoeuvre and the optional geometry file.
     pub fn load(
         tractor: &Path,
@@ -189,20 +288,8 @@ impl Base {
                             (p, geometry.as_mut().expect("geometry document"))
                         }
                     };
-                    let op = match c.op {
-                        OpKind::Set => Op::Set(c.value.clone()),
-                        OpKind::Add | OpKind::Scale => {
-                            let q = QuantityText::from_value(&c.value).ok_or_else(|| {
-                                SimError::value(file, path, format!("{} is not a number", c.value))
-                            })?;
-                            if c.op == OpKind::Add {
-                                Op::Add(q)
-                            } else {
-                                Op::Scale(q)
-                            }
-                        }
-                    };
-                    overrides::apply(d, path, &op).map_err(|m| SimError::value(file, path, m))?;
+                    overrides::apply(d, path, &doc_op(c, file, path)?)
+                        .map_err(|m| SimError::value(file, path, m))?;
                 }
                 Target::Table { connection, kind } => {
                     table_changes.push((connection, *kind, &c.value))

@@ -92,8 +92,19 @@ pub fn apply(doc: &mut toml::Table, path: &str, op: &Op) -> Result<(), String> {
         }
         Op::Add(delta) | Op::Scale(delta) => {
             let old = table.get(key).ok_or_else(|| {
+                // a misspelt key reads the same as one left at its default: name what is there
+                let present: Vec<&str> = table
+                    .iter()
+                    .filter(|(_, v)| !v.is_table())
+                    .map(|(k, _)| k.as_str())
+                    .collect();
                 format!(
-                    "`{path}` is not in the file (its default applies): use op = \"set\" to give it a value"
+                    "`{path}` is not in the file: if it is misspelt, its table has {}; if its default applies, use op = \"set\" to give it a value",
+                    if present.is_empty() {
+                        "no values".to_string()
+                    } else {
+                        present.join(", ")
+                    }
                 )
             })?;
             let q = QuantityText::from_value(old)

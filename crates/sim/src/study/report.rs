@@ -108,6 +108,8 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
         .collect::<Vec<_>>()
         .join(",")
         + "\n";
+    // rows in variant order, failed ones in their place: ids are zero-padded (v000, v001, …)
+    let mut rows: Vec<(&str, String)> = Vec::new();
     for r in records {
         let mut row = vec![csv_field(&r.id), csv_field(&r.name), "ok".to_string()];
         for p in &params {
@@ -127,8 +129,7 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
                     .map_or(String::new(), |(_, v)| num(*v)),
             );
         }
-        s.push_str(&row.join(","));
-        s.push('\n');
+        rows.push((&r.id, row.join(",")));
     }
     for (id, name, e) in failures {
         let mut row = vec![
@@ -137,7 +138,11 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
             csv_field(&format!("error: {e}")),
         ];
         row.resize(header.len(), String::new());
-        s.push_str(&row.join(","));
+        rows.push((id, row.join(",")));
+    }
+    rows.sort_by(|a, b| a.0.cmp(b.0));
+    for (_, row) in rows {
+        s.push_str(&row);
         s.push('\n');
     }
     s

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use super::materialise::Base;
 use super::metrics::StudyMetrics;
 use super::record::{LoopSeries, RunRecord};
-use super::sweep_file::Variant;
+use super::sweep_file::{SweepFile, Variant, value_text};
 use crate::error::SimError;
 
 /// What the simulator gives for one run folder.
@@ -100,6 +100,52 @@ pub fn run_one(
         cached: false,
         dir,
     })
+}
+
+/// Check every value of `sweep` on `base` before anything runs ([`Base::check`]): each
+/// `[fixed]` key alone, then all of them, then each parameter value with them, in parallel.
+/// A failure names the sweep file and the key that caused it: a misspelt key or a wrong unit
+/// found only by the runs would fail every variant that has it, after the baseline's run,
+/// and each message would name a file in the cache. Combinations of values are not checked
+/// (a run reports those).
+pub fn check_sweep(base: &Base, sweep: &SweepFile) -> Result<(), SimError> {
+    let err = |key: String, message: String| SimError::value(&sweep.path, &key, message);
+    for c in &sweep.fixed {
+        base.check(std::slice::from_ref(c))
+            .map_err(|m| err(format!("fixed.\"{}\"", c.target.key()), m))?;
+    }
+    base.check(&sweep.fixed)
+        .map_err(|m| err("fixed".into(), m))?;
+    let jobs: Vec<(usize, usize)> = sweep
+        .parameters
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| (0..p.values.len()).map(move |j| (i, j)))
+        .collect();
+    let failures: Vec<SimError> = jobs
+        .par_iter()
+        .filter_map(|&(i, j)| {
+            let p = &sweep.parameters[i];
+            let mut changes = sweep.fixed.clone();
+            changes.extend(p.changes(j));
+            base.check(&changes).err().map(|m| {
+                err(
+                    format!("parameter[{i}]"),
+                    format!(
+                        "`{}` = {} (value {} of {}): {m}",
+                        p.name,
+                        value_text(&p.values[j]),
+                        j + 1,
+                        p.values.len()
+                    ),
+                )
+            })
+        })
+        .collect();
+    match failures.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 /// Run `variants` in parallel on the current rayon pool; `progress` is called after each.

@@ -122,6 +122,39 @@ pub enum Target {
     Spring(SpringKind),
 }
 
+impl Target {
+    /// The key as a sweep file writes it ([`parse_target`] reads it back).
+    pub fn key(&self) -> String {
+        match self {
+            Target::Doc { doc, path } => {
+                let head = match doc {
+                    Doc::Tractor => "tractor",
+                    Doc::Model => "model",
+                    Doc::Manoeuvre => "manoeuvre",
+                    Doc::Geometry => "geometry",
+                };
+                format!("{head}.{path}")
+            }
+            Target::Table { connection, kind } => {
+                let kind = match kind {
+                    TableKind::Shift => "shift",
+                    TableKind::Scale => "scale",
+                    TableKind::Stretch => "stretch",
+                };
+                format!("table.{connection}.{kind}")
+            }
+            Target::Spring(kind) => format!(
+                "spring.{}",
+                match kind {
+                    SpringKind::Scale => "scale",
+                    SpringKind::Stiffness => "stiffness",
+                    SpringKind::NeutralWidth => "neutral_width",
+                }
+            ),
+        }
+    }
+}
+
 /// How a document value is overridden.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OpKind {
@@ -172,6 +205,24 @@ pub struct Parameter {
     pub op: OpKind,
     /// Values in order.
     pub values: Vec<toml::Value>,
+}
+
+impl Parameter {
+    /// The changes of its value `j`: every key gets it, every mirror key its mirror.
+    pub fn changes(&self, j: usize) -> Vec<Change> {
+        let v = &self.values[j];
+        let direct = self.targets.iter().map(|t| Change {
+            target: t.clone(),
+            op: self.op,
+            value: v.clone(),
+        });
+        let mirror = self.mirror_targets.iter().map(|t| Change {
+            target: t.clone(),
+            op: self.op,
+            value: mirrored(t, self.op, v),
+        });
+        direct.chain(mirror).collect()
+    }
 }
 
 /// A loaded sweep file.
@@ -397,8 +448,18 @@ impl SweepFile {
                     "geometry.* keys need `geometry = \"<reference valve parameter file>\"`".into(),
                 ));
             }
+            let name = p.name.clone().unwrap_or_else(|| p.keys.join(", "));
+            // the name heads the parameter's column in metrics.csv and labels the plots
+            if let Some(k) = parameters.iter().position(|q: &Parameter| q.name == name) {
+                return Err(err(
+                    &key("name"),
+                    format!(
+                        "`{name}` is also the name of parameter[{k}]: give each parameter its own name"
+                    ),
+                ));
+            }
             parameters.push(Parameter {
-                name: p.name.clone().unwrap_or_else(|| p.keys.join(", ")),
+                name,
                 targets,
                 mirror_targets,
                 op,
@@ -468,22 +529,8 @@ impl SweepFile {
             let mut changes = self.fixed.clone();
             let mut labels = Vec::new();
             for (p, &j) in self.parameters.iter().zip(combo) {
-                let v = &p.values[j];
-                labels.push((p.name.clone(), value_text(v)));
-                for t in &p.targets {
-                    changes.push(Change {
-                        target: t.clone(),
-                        op: p.op,
-                        value: v.clone(),
-                    });
-                }
-                for t in &p.mirror_targets {
-                    changes.push(Change {
-                        target: t.clone(),
-                        op: p.op,
-                        value: mirrored(t, p.op, v),
-                    });
-                }
+                labels.push((p.name.clone(), value_text(&p.values[j])));
+                changes.extend(p.changes(j));
             }
             let name = labels
                 .iter()

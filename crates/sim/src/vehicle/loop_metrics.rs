@@ -16,8 +16,17 @@
 //!   the `before` sample minus T·sign(motion) there: how much the torque has fallen on the
 //!   way to the extreme, not counting the reversal step itself;
 //! - point-symmetry error: the last complete rising branch T_r(θ) against the last complete
-//!   falling branch T_f(θ): max over a grid of |T_r(θ) + T_f(−θ)|, over the peak |T|;
+//!   falling branch T_f(θ): RMS over a grid of T_r(θ) + T_f(−θ), over the peak |T|, on the
+//!   middle 80 % of the angle range the two branches share. The steps within a few degrees
+//!   after each reversal, where a shift of a fraction of a degree between the branches is a
+//!   torque difference of the step's size, are left out, and the RMS does not take the
+//!   orbit's commutation ripple, in its own phase on each branch, for an asymmetry: the
+//!   maximum with a margin of 1 % of the peak-to-peak angle scored the shipped, symmetric
+//!   sine 0.51 of its peak, and 0.15 on the middle 80 %;
 //! - normalised torque: T / T_peak,baseline (paper Figs. 12–18).
+
+/// Share of the common angle range left out at each end by the point-symmetry error.
+const SYMMETRY_MARGIN: f64 = 0.1;
 
 /// One reversal of the steering wheel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,7 +60,8 @@ pub struct LoopMetrics {
     pub area_per_cycle: f64,
     /// Reversals in time order.
     pub reversals: Vec<Reversal>,
-    /// Point-symmetry error (fraction of the peak |T|), if a rising and a falling branch exist.
+    /// Point-symmetry error (RMS, fraction of the peak |T|), if a rising and a falling branch
+    /// exist.
     pub symmetry_error: Option<f64>,
 }
 
@@ -183,19 +193,21 @@ pub fn loop_metrics(
             let t_peak = peak_positive.abs().max(peak_negative.abs());
             let r_lo = angle[ra].max(-angle[fa]);
             let r_hi = angle[rb].min(-angle[fb]);
-            let mut err = 0.0f64;
+            // clear of the extremes, where the steps are (module doc)
+            let margin = (SYMMETRY_MARGIN * (r_hi - r_lo)).max(w);
+            let (mut squares, mut count) = (0.0f64, 0usize);
             let m = 200;
             for g in 0..=m {
-                // Stay a window clear of the extremes, where the steps are.
-                let th = r_lo + w + (r_hi - r_lo - 2.0 * w) * g as f64 / m as f64;
+                let th = r_lo + margin + (r_hi - r_lo - 2.0 * margin) * g as f64 / m as f64;
                 if let (Some(tr), Some(tf)) = (
                     on_branch(angle, torque, ra, rb, th),
                     on_branch(angle, torque, fa, fb, -th),
                 ) {
-                    err = err.max((tr + tf).abs());
+                    squares += (tr + tf).powi(2);
+                    count += 1;
                 }
             }
-            Some(err / t_peak)
+            (count > 0).then(|| (squares / count as f64).sqrt() / t_peak)
         }
         _ => None,
     };
