@@ -7,7 +7,7 @@ use hydrosteer_sim::calibration::{Calibration, PARALLEL_RUNS, calibrate};
 use hydrosteer_sim::components::friction::Friction;
 use hydrosteer_sim::output::write_text_atomic;
 use hydrosteer_sim::rig::{RELIEF_MAX_PA, RELIEF_MIN_PA, Rig};
-use hydrosteer_sim::units::{Kind, Quantity};
+use hydrosteer_sim::units::Kind;
 
 /// Replace breakaway/coulomb/viscous under `[column.friction]` in a model file's text.
 pub fn rewrite_column_friction(text: &str, f: &Friction) -> Result<String, String> {
@@ -76,9 +76,7 @@ pub fn run(
 ) -> Result<(), String> {
     // the bounds of a rig file's relief pressures: outside them the rig runs fail (0 bar) or
     // mean nothing (a negative cracking pressure), and only after the calibration's runs
-    let relief_pa = Quantity::Text(relief.to_string())
-        .si(Kind::Pressure, Path::new("--relief"), "relief")
-        .map_err(|e| e.to_string())?;
+    let relief_pa = crate::common::option_quantity("--relief", relief, Kind::Pressure)?;
     if !(RELIEF_MIN_PA..=RELIEF_MAX_PA).contains(&relief_pa) {
         return Err(format!(
             "--relief \"{relief}\" is out of bounds: give {} to {} bar, as in a rig file's relief_pressures",

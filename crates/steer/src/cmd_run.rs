@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use hydrosteer_sim::model::{Model, OrbitModel};
 use hydrosteer_sim::study::freshness::ensure_tables_fresh_report;
-use hydrosteer_sim::units::{Kind, Quantity};
+use hydrosteer_sim::units::Kind;
 use hydrosteer_sim::vehicle::config::TractorConfig;
 use hydrosteer_sim::vehicle::manoeuvre::Manoeuvre;
 use hydrosteer_sim::vehicle::run::{run_manoeuvre, write_outputs};
@@ -64,9 +64,7 @@ fn tractor_path(args: &Args, manoeuvre: &Manoeuvre) -> Result<PathBuf, String> {
 
 /// Parse `--baseline-peak` ("3.2 N·m") to N·m.
 fn baseline_peak(text: &str) -> Result<f64, String> {
-    let v = Quantity::Text(text.to_string())
-        .si(Kind::Torque, Path::new("--baseline-peak"), "value")
-        .map_err(|e| e.to_string())?;
+    let v = crate::common::option_quantity("--baseline-peak", text, Kind::Torque)?;
     if v > 0.0 {
         Ok(v)
     } else {

@@ -95,3 +95,20 @@ pub fn check_folder(flag: &str, path: &Path) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// A command-line quantity (`--baseline-peak "3.2 N·m"`) in SI units; the error names the
+/// option and the text as given, without the file-and-key frame of a config value.
+pub fn option_quantity(
+    option: &str,
+    text: &str,
+    kind: hydrosteer_sim::units::Kind,
+) -> Result<f64, String> {
+    hydrosteer_sim::units::Quantity::Text(text.to_string())
+        .si(kind, Path::new(option), option)
+        .map_err(|e| match e {
+            hydrosteer_sim::error::SimError::Value { message, .. } => {
+                format!("{option} \"{text}\": {message}")
+            }
+            other => other.to_string(),
+        })
+}

@@ -165,7 +165,7 @@ fn bad_input_is_one_clear_message_and_no_output() {
             "3 bar",
         ],
         &out,
-        "--baseline-peak",
+        "--baseline-peak \"3 bar\": unit `bar` in \"3 bar\" is not a unit of torque",
     );
     fails(
         &[
