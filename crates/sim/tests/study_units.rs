@@ -295,6 +295,21 @@ values = [0.5, 2.0]
             "{f}"
         );
     }
+    // A shard written into the whole run's folder leaves neither the whole run's report nor
+    // the variants it does not own (a merge would take them for this sweep's).
+    let first = Shard { index: 1, count: 3 };
+    let rs = records(run_all(&s, &dirs[0].join("cache"), &FakeSim::new(), first));
+    write_shard(&whole, &s, first, &first.select(&s.variants()), &rs, &[]).unwrap();
+    for f in ["metrics.csv", "summary.txt", "loops.svg", "loops.png"] {
+        assert!(!whole.join(f).exists(), "{f} left from the whole run");
+    }
+    let mut left: Vec<String> = std::fs::read_dir(whole.join("variants"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    left.sort();
+    let owned: Vec<String> = rs.iter().map(|r| r.id.clone()).collect();
+    assert_eq!(left, owned);
     // A missing shard, a shard given twice, another sweep: errors that say so.
     let e = merge(&s, &dirs[..2]).unwrap_err().to_string();
     assert!(e.contains("3/3") && e.contains("missing"), "{e}");

@@ -283,7 +283,12 @@ pub fn differences_chart(records: &[RunRecord]) -> Option<hydrosteer_plot::Chart
     Some(chart)
 }
 
-/// Write `metrics.csv`, `summary.txt`, `loops.svg`, `loops.png` into `out`.
+/// The files [`write_report`] writes: a shard's folder must not keep them from an earlier
+/// whole run ([`crate::study::shard::write_shard`]).
+pub const REPORT_FILES: [&str; 4] = ["metrics.csv", "summary.txt", "loops.svg", "loops.png"];
+
+/// Write `metrics.csv`, `summary.txt`, `loops.svg`, `loops.png` into `out`; with no record
+/// there is no picture, and one left from an earlier run is removed.
 pub fn write_report(
     out: &Path,
     title: &str,
@@ -318,8 +323,25 @@ pub fn write_report(
             })?;
             written.push(p);
         }
+    } else {
+        for ext in ["svg", "png"] {
+            remove_if_there(&out.join(format!("loops.{ext}")))?;
+        }
     }
     Ok(written)
+}
+
+/// Remove the file `p` if it exists (an output of an earlier run that this one replaces by
+/// nothing).
+pub fn remove_if_there(p: &Path) -> Result<(), SimError> {
+    match std::fs::remove_file(p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(SimError::Output {
+            path: p.to_path_buf(),
+            message: format!("cannot remove the earlier run's file: {e}"),
+        }),
+    }
 }
 
 #[cfg(test)]

@@ -125,6 +125,28 @@ pub fn write_shard(
     for r in records {
         r.write(&out.join("variants").join(&r.id))?;
     }
+    // an earlier run into the same folder must not leave variants this run does not have
+    // (they would be merged as this sweep's), nor, under a shard, its whole-run report
+    let kept: Vec<&str> = records.iter().map(|r| r.id.as_str()).collect();
+    if let Ok(entries) = std::fs::read_dir(out.join("variants")) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            let ours = name.len() > 1
+                && name.starts_with('v')
+                && name[1..].chars().all(|c| c.is_ascii_digit());
+            if ours && !kept.contains(&name.as_str()) && e.path().is_dir() {
+                std::fs::remove_dir_all(e.path()).map_err(|err| SimError::Output {
+                    path: e.path(),
+                    message: format!("cannot remove the earlier run's variant: {err}"),
+                })?;
+            }
+        }
+    }
+    if shard.count > 1 {
+        for f in crate::study::report::REPORT_FILES {
+            crate::study::report::remove_if_there(&out.join(f))?;
+        }
+    }
     let m = ShardManifest {
         sweep: sweep.path.display().to_string(),
         sweep_sha256: sweep.sha256.clone(),
