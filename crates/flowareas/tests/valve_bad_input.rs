@@ -227,6 +227,55 @@ fn open_mesh_at_the_interface_is_an_error_that_says_where() {
     assert!(msg.contains(" mm"), "{msg}");
 }
 
+/// A hole in the bore's land, on the interface surface but cutting no opening's outline (the
+/// sleeve is sliced 0.05 mm inside its wall): the same table as the closed sleeve, with a
+/// warning, both in the manifest's frame and with `axis = "fit"`, as `flowareas check` calls
+/// it tolerated.
+#[test]
+fn a_hole_in_the_bore_land_changes_no_flow_area() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let (ok, stderr) = v.run(&s, &l, &v.manifest());
+    assert!(ok, "{stderr}");
+    let closed = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+    let sleeve = v.mesh("sleeve.stl");
+    // A bore triangle of the land between a P hole (z = 29 mm) and an RG hole (z = 36 mm),
+    // as the review's sleeve_hole.stl (θ ≈ 20°, z ≈ 32 mm): its corners are on the bore.
+    let open = without_triangle(&sleeve, |c| {
+        let z = (c[0][2] + c[1][2] + c[2][2]) / 3.0;
+        let theta = c.iter().map(|c| c[1].atan2(c[0]).to_degrees()).sum::<f64>() / 3.0;
+        c.iter().all(|c| (radius(*c) - 17.5).abs() < 1e-3)
+            && (31.0..34.0).contains(&z)
+            && (19.5..20.5).contains(&theta)
+    });
+    let p = v.path("sleeve_land_hole.stl");
+    write_stl(&p, &open).unwrap();
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let declared = "[axis]\norigin = [0.0, 0.0, 0.0]\ndirection = [0.0, 0.0, 1.0]\nreference = [1.0, 0.0, 0.0]\n";
+    assert!(text.contains(declared), "{text}");
+    let fit = v.path("fit.manifest.toml");
+    std::fs::write(
+        &fit,
+        format!("axis = \"fit\"\n{}", text.replace(declared, "")),
+    )
+    .unwrap();
+    for manifest in [v.manifest(), fit] {
+        let (ok, stderr) = v.run(&s, &p, &manifest);
+        assert!(ok, "{}: {stderr}", manifest.display());
+        assert!(
+            stderr.contains("warning")
+                && stderr.contains("sleeve_land_hole.stl")
+                && stderr.contains("tolerated")
+                && stderr.contains("does not cut an opening's outline"),
+            "{stderr}"
+        );
+        if manifest == v.manifest() {
+            let table = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+            assert!(table == closed, "the land hole changed the table");
+        }
+    }
+}
+
 #[test]
 fn open_mesh_away_from_the_interface_is_a_warning_with_its_location() {
     let v = Valve::new();
@@ -241,7 +290,8 @@ fn open_mesh_away_from_the_interface_is_a_warning_with_its_location() {
     assert!(ok, "{stderr}");
     assert!(
         stderr.contains("warning")
-            && stderr.contains("not watertight away from the interface")
+            && stderr.contains("not watertight")
+            && stderr.contains("tolerated")
             && stderr.contains("near ("),
         "{stderr}"
     );

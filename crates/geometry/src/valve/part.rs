@@ -100,8 +100,9 @@ fn mm(m: f64) -> String {
 }
 
 impl Part {
-    /// Read `path`, move it into the valve frame of `manifest` and check it on its own.
-    /// Warnings (a gap away from the interface) are pushed to `warnings`.
+    /// Read `path`, move it into the valve frame of `manifest` and check it on its own, as
+    /// sliced at the manifest's interface radius ± slice depth. Warnings (a gap that cuts no
+    /// opening's outline) are pushed to `warnings`.
     pub fn read(
         path: &Path,
         role: Role,
@@ -111,17 +112,23 @@ impl Part {
         let (mut mesh, sha256) = read_and_hash(path)?;
         let to_frame = manifest.to_valve_frame();
         mesh.vertices.par_iter_mut().for_each(|v| *v = to_frame(*v));
-        Part::in_frame(path, role, mesh, sha256, manifest, warnings)
+        let slice_radius = match role {
+            Role::Spool => manifest.interface_radius - manifest.slice_depth,
+            Role::Sleeve => manifest.interface_radius + manifest.slice_depth,
+        };
+        Part::in_frame(path, role, mesh, sha256, manifest, slice_radius, warnings)
     }
 
     /// Check a part already moved into the valve frame (metres, axis = z) on its own:
-    /// round about the axis, in the declared unit, closed near the interface.
+    /// round about the axis, in the declared unit, closed where the cylinder of radius
+    /// `slice_radius` (metres) cuts it, which is where its openings' outlines are taken.
     pub fn in_frame(
         path: &Path,
         role: Role,
         mesh: Mesh,
         sha256: String,
         manifest: &Manifest,
+        slice_radius: f64,
         warnings: &mut Vec<String>,
     ) -> Result<Part> {
         let (lo, hi) = mesh
@@ -216,13 +223,21 @@ impl Part {
                 mm(r_i)
             )));
         }
-        part.check_closed(manifest, warnings)?;
+        part.check_closed(manifest, slice_radius, warnings)?;
         Ok(part)
     }
 
-    /// Every edge must be used by exactly two triangles, once in each direction. A gap near
-    /// the interface is an error (the openings there would be wrong); elsewhere a warning.
-    fn check_closed(&self, manifest: &Manifest, warnings: &mut Vec<String>) -> Result<()> {
+    /// Every edge must be used by exactly two triangles, once in each direction. A bad edge
+    /// that the slicing cylinder r = `slice` crosses is an error: it cuts an opening's
+    /// outline, which then cannot be followed. Anywhere else it is a warning, even on the
+    /// interface surface itself (a hole in a land): the outlines, and so every flow area,
+    /// come from the slice only, as `flowareas check` says of such a hole.
+    fn check_closed(
+        &self,
+        manifest: &Manifest,
+        slice: f64,
+        warnings: &mut Vec<String>,
+    ) -> Result<()> {
         // Edges grouped by their lower vertex (counting sort), then checked per vertex: each
         // undirected edge must appear exactly twice, once in each direction.
         let tris = &self.mesh.triangles;
@@ -266,14 +281,12 @@ impl Part {
         if bad.is_empty() {
             return Ok(());
         }
-        let r_i = manifest.interface_radius;
-        let zone = 4.0 * manifest.slice_depth;
         let s = 1.0 / manifest.unit.metres;
         let describe = |&(edge, uses): &(u64, usize)| {
             let (a, b) = ((edge >> 32) as usize, (edge & 0xffff_ffff) as usize);
             let (p, q) = (self.mesh.vertices[a], self.mesh.vertices[b]);
             let r = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1]).sqrt();
-            let near = r(p).min(r(q)) <= r_i + zone && r(p).max(r(q)) >= r_i - zone;
+            let near = r(p).min(r(q)) <= slice && r(p).max(r(q)) >= slice;
             let mid = [
                 (p[0] + q[0]) / 2.0 * s,
                 (p[1] + q[1]) / 2.0 * s,
@@ -306,22 +319,26 @@ impl Part {
             return Err(GeometryError::InvalidGeometry {
                 path: self.path.clone(),
                 message: format!(
-                    "the {} mesh is not watertight at the spool-sleeve interface: {} bad edge(s), \
-                     first: {}. Repair the mesh (close the gap, fix the orientation) or re-export \
-                     it as a closed solid.",
+                    "the {} mesh is not watertight at the spool-sleeve interface: {} bad edge(s) \
+                     cut the slicing cylinder r = {} and so an opening's outline, first: {}. \
+                     Repair the mesh (close the gap, fix the orientation) or re-export it as a \
+                     closed solid.",
                     self.role.name(),
                     near.len(),
+                    mm(slice),
                     near[0]
                 ),
             });
         }
         warnings.push(format!(
-            "{}: the {} mesh is not watertight away from the interface ({} bad edge(s), first: {}); \
-             the flow areas do not depend on it, but check the export",
+            "{}: the {} mesh is not watertight ({} bad edge(s), first: {}): tolerated, none \
+             cuts the slicing cylinder r = {}, so it does not cut an opening's outline and the \
+             flow areas do not depend on it, but check the export",
             self.path.display(),
             self.role.name(),
             described.len(),
-            described[0].1
+            described[0].1,
+            mm(slice)
         ));
         Ok(())
     }

@@ -384,24 +384,35 @@ fn mirror_opening(
 }
 
 /// Both parts in the valve frame (metres) checked on their own ([`Part::in_frame`]), in
-/// parallel; the spool's error, if any, comes first, and its warnings before the sleeve's.
+/// parallel, each closed where its slicing cylinder (`slices`: spool, sleeve radius, metres)
+/// cuts it; the spool's error, if any, comes first, and its warnings before the sleeve's.
 fn parts_in_frame(
     paths: [&Path; 2],
     meshes: [Mesh; 2],
     sha: [String; 2],
     manifest: &Manifest,
+    slices: [f64; 2],
     warnings: &mut Vec<String>,
 ) -> Result<(Part, Part)> {
     let [spool_path, sleeve_path] = paths;
     let [spool_mesh, sleeve_mesh] = meshes;
     let [spool_sha, sleeve_sha] = sha;
-    let check = |path, role, mesh, sha| {
+    let [spool_slice, sleeve_slice] = slices;
+    let check = |path, role, mesh, sha, slice| {
         let mut w = Vec::new();
-        Part::in_frame(path, role, mesh, sha, manifest, &mut w).map(|p| (p, w))
+        Part::in_frame(path, role, mesh, sha, manifest, slice, &mut w).map(|p| (p, w))
     };
     let (spool, sleeve) = rayon::join(
-        || check(spool_path, Role::Spool, spool_mesh, spool_sha),
-        || check(sleeve_path, Role::Sleeve, sleeve_mesh, sleeve_sha),
+        || check(spool_path, Role::Spool, spool_mesh, spool_sha, spool_slice),
+        || {
+            check(
+                sleeve_path,
+                Role::Sleeve,
+                sleeve_mesh,
+                sleeve_sha,
+                sleeve_slice,
+            )
+        },
     );
     let (spool, ws) = spool?;
     let (sleeve, wb) = sleeve?;
@@ -428,7 +439,14 @@ fn fitted_pair(
     depth: f64,
     warnings: &mut Vec<String>,
 ) -> Result<(Part, Part, Sliced, FrameReport)> {
-    let (spool, sleeve) = parts_in_frame(paths, [c.spool, c.sleeve], sha, manifest, warnings)?;
+    // Where `flow_table_sensed` slices in the fitted frame: just outside the fitted surfaces.
+    let unit = manifest.unit.metres;
+    let slices = [
+        c.frame.radius_spool * unit - depth,
+        c.frame.radius_bore * unit + depth,
+    ];
+    let (spool, sleeve) =
+        parts_in_frame(paths, [c.spool, c.sleeve], sha, manifest, slices, warnings)?;
     let report = FrameReport {
         used: "fitted",
         fitted: Some(c.frame),
@@ -849,6 +867,7 @@ fn flow_table_sensed(
                 [spool_mesh, sleeve_mesh],
                 [spool_sha, sleeve_sha],
                 manifest,
+                [r_i - depth, r_i + depth],
                 &mut warnings,
             )?;
             let report = FrameReport {
