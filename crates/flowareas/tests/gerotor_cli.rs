@@ -201,3 +201,60 @@ fn bad_input_gives_one_message_and_no_table() {
     let o = flowareas(&["synth", s(&p), "--out", s(&synth_out)]);
     assert_fails(&o, "gerotor.eccentricity", &synth_out);
 }
+
+/// The nominal-displacement check holds the manifest against the chambers' volume swings at
+/// their true extremes, not against the table's ∮ max(dV/dθ, 0): a coarse `--step` makes the
+/// latter fall short (57.56 for 60 cm³ at 5°), and a right manifest must not be doubted for
+/// it, while a wrong one is still caught at that step.
+#[test]
+fn a_coarse_step_does_not_doubt_a_right_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes");
+    for part in [
+        "rotor",
+        "stator",
+        "openings",
+        "commutator_in",
+        "commutator_out",
+    ] {
+        let f = format!("gerotor_orbit_60_{part}.stl");
+        std::fs::copy(shipped.join(&f), dir.path().join(&f)).unwrap();
+    }
+    let manifest = dir.path().join("gerotor_orbit_60.manifest.toml");
+    let text = std::fs::read_to_string(shipped.join("gerotor_orbit_60.manifest.toml")).unwrap();
+    std::fs::write(&manifest, &text).unwrap();
+    let rotor = dir.path().join("gerotor_orbit_60_rotor.stl");
+    let stator = dir.path().join("gerotor_orbit_60_stator.stl");
+    let areas = dir.path().join("areas");
+    let run = |step: &str| {
+        let o = flowareas(&[
+            "gerotor",
+            s(&rotor),
+            s(&stator),
+            "--step",
+            step,
+            "--out",
+            s(&areas),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "--step {step}: {err}");
+        err
+    };
+    for step in ["5", "3", "10", "0.5"] {
+        let err = run(step);
+        assert!(
+            !err.contains("is this the manifest"),
+            "--step {step}: {err}"
+        );
+    }
+    let wrong = text.replace("displacement = \"60 cm³\"", "displacement = \"62 cm³\"");
+    assert_ne!(wrong, text);
+    std::fs::write(&manifest, wrong).unwrap();
+    for step in ["5", "0.5"] {
+        let err = run(step);
+        assert!(
+            err.contains("is this the manifest") && err.contains("62 cm³"),
+            "--step {step}: {err}"
+        );
+    }
+}

@@ -8,8 +8,8 @@ use super::chambers::GerotorSection;
 use super::commutation::Commutation;
 use super::manifest::GerotorManifest;
 use super::table::{
-    DIRECTION_CONVENTION, OrbitSummary, OrbitTable, steps_per_revolution, summarize, sweep,
-    write_csv,
+    DIRECTION_CONVENTION, OrbitSummary, OrbitTable, displacement_at_true_extremes,
+    steps_per_revolution, summarize, sweep, write_csv,
 };
 use crate::error::GeometryError;
 use crate::mesh::{Mesh, read_mesh};
@@ -256,11 +256,14 @@ pub fn run(
             "nominal.displacement",
         )
     {
-        let computed = summary.displacement_cm3_per_rev * 1e-6;
+        // Not the table's figure: that one falls short on a coarse --step (57.6 for 60 cm³ at
+        // 5°), and a right manifest must not be doubted for it.
+        let computed = displacement_at_true_extremes(&table, &set.section);
         if ((computed - v) / v).abs() > 0.01 {
             warnings.push(format!(
-                "{}: the meshes displace {:.3} cm³/rev but the manifest's nominal \
-                 displacement is {text}: is this the manifest of these meshes?",
+                "{}: the meshes displace {:.3} cm³/rev (the chambers' volume swings) but the \
+                 manifest's nominal displacement is {text}: is this the manifest of these \
+                 meshes?",
                 manifest.display(),
                 computed * 1e6
             ));

@@ -229,6 +229,57 @@ pub fn summarize(t: &OrbitTable, section: &GerotorSection) -> OrbitSummary {
     }
 }
 
+/// Displacement (m³/rev) from the volume swings, (N−1) Σ_c (V_max,c − V_min,c), with each
+/// chamber's extremes found on the section itself (golden-section search within a step of the
+/// table's extreme), not on the table's grid: both table estimates fall short on a coarse grid
+/// (the central difference by sin(x)/x, x = (N−1)h, 4.1 % at 5°; the sampled swings by
+/// missing the peaks, 1 % at 5°), while this one does not depend on the step, so it can be
+/// held against the manifest's nominal displacement at any `--step`.
+pub fn displacement_at_true_extremes(t: &OrbitTable, section: &GerotorSection) -> f64 {
+    let volume = |c: usize, theta: f64| section.state_at(theta).areas[c] * section.width;
+    // The extreme of V (sign +1: largest, −1: smallest) on [a, b].
+    let refine = |c: usize, sign: f64, a: f64, b: f64| {
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        let (mut a, mut b) = (a, b);
+        let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
+        let (mut f1, mut f2) = (sign * volume(c, x1), sign * volume(c, x2));
+        // 40 reductions shrink the bracket by 0.618⁴⁰ ≈ 4·10⁻⁹.
+        for _ in 0..40 {
+            if f1 > f2 {
+                b = x2;
+                (x2, f2) = (x1, f1);
+                x1 = b - g * (b - a);
+                f1 = sign * volume(c, x1);
+            } else {
+                a = x1;
+                (x1, f1) = (x2, f2);
+                x2 = a + g * (b - a);
+                f2 = sign * volume(c, x2);
+            }
+        }
+        sign * f1.max(f2)
+    };
+    let swings: f64 = (0..t.n)
+        .into_par_iter()
+        .map(|c| {
+            let v = &t.volume[c];
+            let arg = |sign: f64| {
+                (0..v.len())
+                    .max_by(|&i, &j| (sign * v[i]).total_cmp(&(sign * v[j])))
+                    .unwrap_or(0)
+            };
+            let (i_hi, i_lo) = (arg(1.0), arg(-1.0));
+            let around = |i: usize| (t.angles[i] - t.step, t.angles[i] + t.step);
+            let (a, b) = around(i_hi);
+            let hi = refine(c, 1.0, a, b).max(v[i_hi]);
+            let (a, b) = around(i_lo);
+            let lo = refine(c, -1.0, a, b).min(v[i_lo]);
+            hi - lo
+        })
+        .sum();
+    swings * (t.n - 1) as f64
+}
+
 /// Column names of the CSV, in order.
 pub fn csv_header(n: usize) -> Vec<String> {
     let mut h = vec!["angle_deg".to_string()];
