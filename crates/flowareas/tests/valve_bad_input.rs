@@ -562,3 +562,61 @@ fn a_triangle_count_short_of_the_file_is_named() {
     let (ok, stderr) = v.run(&s, &p, &v.manifest());
     assert!(ok, "{stderr}");
 }
+
+/// The seven standard columns are the contract with the simulator: a manifest that lacks a
+/// port of the six passages a steering unit needs (R left out, RG misspelt as a second LG) is
+/// an error naming the port and the connections, not a table without RG-R and R-T; without
+/// LS (optional) the table still has all seven columns, LS-T zeros.
+#[test]
+fn a_missing_standard_port_is_an_error_and_ls_t_is_always_there() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let r_band = "[[port]]\nname = \"R\"\nz_min = \"41 mm\"\nz_max = \"45 mm\"\n";
+    assert!(text.contains(r_band), "{text}");
+    let no_r = v.path("no_r.toml");
+    std::fs::write(&no_r, text.replace(r_band, "")).unwrap();
+    v.fails(
+        &s,
+        &l,
+        &no_r,
+        &["no_r.toml", "port", "no [[port]] named R", "RG-R, R-T"],
+    );
+    let rg_as_lg = v.path("rg_as_lg.toml");
+    std::fs::write(&rg_as_lg, text.replace("name = \"RG\"", "name = \"LG\"")).unwrap();
+    v.fails(
+        &s,
+        &l,
+        &rg_as_lg,
+        &["rg_as_lg.toml", "no [[port]] named RG", "P-RG, RG-R"],
+    );
+    // Without LS: the LS bands' sleeve holes are warned of, and LS-T is a column of zeros.
+    let ls_bands = [
+        "[[port]]\nname = \"LS\"\nz_min = \"6 mm\"\nz_max = \"10 mm\"\n",
+        "[[port]]\nname = \"LS\"\nz_min = \"48 mm\"\nz_max = \"52 mm\"\n",
+    ];
+    let mut no_ls_text = text.clone();
+    for b in ls_bands {
+        assert!(no_ls_text.contains(b), "{text}");
+        no_ls_text = no_ls_text.replace(b, "");
+    }
+    let no_ls = v.path("no_ls.toml");
+    std::fs::write(&no_ls, no_ls_text).unwrap();
+    let (ok, stderr) = v.run(&s, &l, &no_ls);
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for c in ["P-LG", "P-RG", "LG-L", "RG-R", "L-T", "R-T", "LS-T"] {
+        assert!(
+            header.contains(&format!("{c}_area_mm2").as_str()),
+            "{c} missing: {header:?}"
+        );
+    }
+    let j = header.iter().position(|h| *h == "LS-T_area_mm2").unwrap();
+    assert!(
+        csv.lines()
+            .skip(1)
+            .all(|row| row.split(',').nth(j).unwrap().parse::<f64>().unwrap() == 0.0),
+        "LS-T should be zeros without an LS port"
+    );
+}

@@ -13,7 +13,8 @@ use crate::scan::{self, FittedFrame, FrameHint};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// Connections every table has (when their ports are declared), in this order.
+/// Connections every table has, in this order (zeros if never open, LS-T also when the
+/// manifest has no LS port).
 pub const STANDARD: [&str; 7] = ["P-LG", "P-RG", "LG-L", "RG-R", "L-T", "R-T", "LS-T"];
 
 /// Sweep settings.
@@ -559,6 +560,40 @@ pub fn angles(step_deg: f64, range_deg: f64) -> std::result::Result<Vec<f64>, St
     Ok((-n..=n).map(|i| i as f64 * step_deg).collect())
 }
 
+/// Ports a steering unit's table needs: the first six [`STANDARD`] connections (metering in,
+/// out to the cylinder lines, return of the other line) are its passages, and without any one
+/// of them it cannot steer one way (the simulator refuses such a table), so a manifest that
+/// lacks P, LG, RG, L or R, e.g. a port renamed or left out, is an error before anything is
+/// computed, rather than a table missing columns. LS is optional (LS-T is then zeros).
+fn check_standard_ports(manifest: &Manifest, path: &Path) -> Result<()> {
+    let names = manifest.port_names();
+    let missing: Vec<&str> = ["P", "LG", "RG", "L", "R"]
+        .into_iter()
+        .filter(|p| !names.iter().any(|n| n == p))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let lost: Vec<&str> = STANDARD
+        .into_iter()
+        .filter(|c| c.split('-').any(|p| missing.contains(&p)))
+        .collect();
+    Err(GeometryError::Config {
+        path: path.into(),
+        field: "port".into(),
+        message: format!(
+            "no [[port]] named {} (the manifest declares {}): a steering unit's table needs \
+             the connections {}, which need port{} {}. Declare every port P, LG, RG, L, R (LS \
+             optional; T is the spool bore) with name = \"...\" spelled so and its band",
+            missing.join(", "),
+            names.join(", "),
+            lost.join(", "),
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", ")
+        ),
+    })
+}
+
 /// Read both parts and the manifest and compute the table.
 ///
 /// With the axis declared in the manifest, the parts are put in that frame (the manifest
@@ -726,6 +761,7 @@ fn read_inputs(
     phase: &dyn Fn(&str),
 ) -> Result<Inputs> {
     let manifest = Manifest::read(manifest_path)?;
+    check_standard_ports(&manifest, manifest_path)?;
     let angle_list = angles(opts.step_deg, opts.range_deg).map_err(|m| GeometryError::Config {
         path: manifest_path.into(),
         field: "--step/--range".into(),
@@ -1116,36 +1152,40 @@ fn tabulate(
             fwd
         }
     };
-    let mut keys: Vec<(usize, usize)> = Vec::new();
+    // The seven standard columns always, in this order: the ports of the first six are
+    // required (`check_standard_ports`), and LS-T without an LS port is zeros, as a
+    // connection that never opens.
+    let mut keys: Vec<Option<(usize, usize)>> = Vec::new();
+    let mut columns: Vec<String> = Vec::new();
     for s in STANDARD {
         let (a, b) = s.split_once('-').unwrap();
-        let ia = if a == TANK {
-            Some(n)
-        } else {
-            names.iter().position(|p| p == a)
+        let index = |p: &str| {
+            if p == TANK {
+                Some(n)
+            } else {
+                names.iter().position(|q| q == p)
+            }
         };
-        let ib = if b == TANK {
-            Some(n)
-        } else {
-            names.iter().position(|p| p == b)
-        };
-        if let (Some(ia), Some(ib)) = (ia, ib) {
-            keys.push((ia.min(ib), ia.max(ib)));
-        }
+        keys.push(match (index(a), index(b)) {
+            (Some(ia), Some(ib)) => Some((ia.min(ib), ia.max(ib))),
+            _ => None,
+        });
+        columns.push(s.to_string());
     }
     let mut extra: Vec<(usize, usize)> = sweep.iter().flat_map(|m| m.keys().copied()).collect();
     extra.sort();
     extra.dedup();
     for k in extra {
-        if !keys.contains(&k) {
-            keys.push(k);
+        if !keys.contains(&Some(k)) {
+            keys.push(Some(k));
+            columns.push(name(k.0, k.1));
         }
     }
     let rows = sweep
         .iter()
         .map(|m| {
             keys.iter()
-                .map(|k| m.get(k).copied().unwrap_or_default())
+                .map(|k| k.and_then(|k| m.get(&k).copied()).unwrap_or_default())
                 .collect()
         })
         .collect();
@@ -1170,7 +1210,7 @@ fn tabulate(
     };
     Ok(FlowTable {
         angles_deg: ctx.angle_list.to_vec(),
-        connections: keys.iter().map(|&(a, b)| name(a, b)).collect(),
+        connections: columns,
         rows,
         warnings,
         summary,
