@@ -620,3 +620,28 @@ fn a_missing_standard_port_is_an_error_and_ls_t_is_always_there() {
         "LS-T should be zeros without an LS port"
     );
 }
+
+/// A sleeve opening in no port band is named at its angle within a turn: the LS holes at
+/// θ = 0 (the slicer's centre a hair below 2π) are at 0.00°, not 360.00°.
+#[test]
+fn an_unbanded_opening_at_a_full_turn_is_named_at_zero_degrees() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let mut text = std::fs::read_to_string(v.manifest()).unwrap();
+    for b in [
+        "[[port]]\nname = \"LS\"\nz_min = \"6 mm\"\nz_max = \"10 mm\"\n",
+        "[[port]]\nname = \"LS\"\nz_min = \"48 mm\"\nz_max = \"52 mm\"\n",
+    ] {
+        assert!(text.contains(b), "{text}");
+        text = text.replace(b, "");
+    }
+    let no_ls = v.path("no_ls.toml");
+    std::fs::write(&no_ls, text).unwrap();
+    let (ok, stderr) = v.run(&s, &l, &no_ls);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("a sleeve opening at θ = 0.00°, z = 8.000 mm lies in no port band"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("360.00°"), "{stderr}");
+}

@@ -560,6 +560,18 @@ pub fn angles(step_deg: f64, range_deg: f64) -> std::result::Result<Vec<f64>, St
     Ok((-n..=n).map(|i| i as f64 * step_deg).collect())
 }
 
+/// An angle in degrees put in [0°, 360°) as it prints with `decimals` decimals: an opening
+/// centred a hair below a full turn (the slicer's θ is in [0, 2π)) is at 0.00°, not 360.00°.
+fn degrees_in_a_turn(deg: f64, decimals: i32) -> f64 {
+    let d = deg.rem_euclid(360.0);
+    let scale = 10f64.powi(decimals);
+    if (d * scale).round() >= 360.0 * scale {
+        0.0
+    } else {
+        d
+    }
+}
+
 /// Ports a steering unit's table needs: the first six [`STANDARD`] connections (metering in,
 /// out to the cylinder lines, return of the other line) are its passages, and without any one
 /// of them it cannot steer one way (the simulator refuses such a table), so a manifest that
@@ -1052,7 +1064,7 @@ fn tabulate(
                 "{}: a sleeve opening at θ = {:.2}°, z = {:.3} mm lies in no port band of the \
                  manifest and is ignored",
                 sleeve_path.display(),
-                (o.centre()[0] / r_i).to_degrees(),
+                degrees_in_a_turn((o.centre()[0] / r_i).to_degrees(), 2),
                 z * 1e3
             )),
         }
