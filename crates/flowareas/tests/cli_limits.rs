@@ -216,3 +216,78 @@ fn a_triangle_target_out_of_range_is_refused_before_any_mesh_is_built() {
         assert_fails(&o, &[needle, "1 to 10000000 triangles per part"], &out);
     }
 }
+
+/// Mistakes in the valve parameter file are named by their entry: an inverted band by the
+/// band (not by the hole it then misses), a reversed groove by the one key that is wrong, a
+/// part without length by its z_end, and the generator's findings (a cut reaching an end of
+/// the part, two cuts overlapping) by the parameter file's entries and sectors instead of the
+/// generator's cut numbers and raw SI values.
+#[test]
+fn valve_parameter_mistakes_name_their_entry() {
+    let dir = tempfile::tempdir().unwrap();
+    let params = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes/reference_valve.toml");
+    let text = std::fs::read_to_string(&params).unwrap();
+    let out = dir.path().join("meshes");
+    let run = |name: &str, edited: String, needles: &[&str]| -> String {
+        assert_ne!(edited, text, "{name}: the edit must change the file");
+        let p = dir.path().join(name);
+        std::fs::write(&p, edited).unwrap();
+        let o = flowareas(&["synth", s(&p), "--no-obj", "--out", s(&out)]);
+        let err = assert_fails(&o, needles, &out);
+        assert!(err.contains(name), "{err}");
+        err
+    };
+    run(
+        "zend0.toml",
+        text.replacen("z_end = \"58 mm\"", "z_end = \"0 mm\"", 1),
+        &["spool.z_end", "0 mm must exceed spool.z_start (0 mm)"],
+    );
+    let e = run(
+        "band_inverted.toml",
+        text.replace(
+            "z_min = \"27 mm\"\nz_max = \"31 mm\"",
+            "z_min = \"31 mm\"\nz_max = \"27 mm\"",
+        ),
+        &[
+            "port[3].z_max",
+            "27 mm must exceed z_min (31 mm)",
+            "band of port P is inverted",
+        ],
+    );
+    assert!(!e.contains("sleeve.hole"), "{e}");
+    let e = run(
+        "groove_angles.toml",
+        text.replace(
+            "angle_min = \"-19.093 deg\"\nangle_max = \"-2.593 deg\"",
+            "angle_min = \"-2.593 deg\"\nangle_max = \"-19.093 deg\"",
+        ),
+        &[
+            "spool.groove[0].angle_max",
+            "-19.093 deg must exceed angle_min (-2.593 deg)",
+        ],
+    );
+    assert!(!e.contains("z_max z_min"), "{e}");
+    run(
+        "groove_z.toml",
+        text.replacen("z_max = \"23.75 mm\"", "z_max = \"3.75 mm\"", 1),
+        &[
+            "spool.groove[0].z_max",
+            "3.75 mm must exceed z_min (13.25 mm)",
+        ],
+    );
+    run(
+        "hole_huge.toml",
+        text.replacen("diameter = \"0.8 mm\"", "diameter = \"40 mm\"", 1),
+        &[
+            "generator",
+            "sleeve.hole[0] (\"port LS\") in sector 1 of 4 reaches an end of the part",
+            "z 0.000 mm .. 58.000 mm",
+        ],
+    );
+    let e = run(
+        "five_sectors.toml",
+        text.replace("sectors = 4", "sectors = 5"),
+        &["generator", "overlap at θ", "of 5"],
+    );
+    assert!(e.contains("spool.") && !e.contains("cuts "), "{e}");
+}

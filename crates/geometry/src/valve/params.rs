@@ -224,10 +224,16 @@ impl ValveParams {
                 z_max: len(&format!("{field}.z_max"), &r.z_max)?,
                 depth,
             };
-            if f.angle_max <= f.angle_min || f.z_max <= f.z_min {
+            if f.angle_max <= f.angle_min {
                 return Err(cfg(
-                    &field,
-                    "angle_max must exceed angle_min and z_max z_min".into(),
+                    &format!("{field}.angle_max"),
+                    format!("{} must exceed angle_min ({})", r.angle_max, r.angle_min),
+                ));
+            }
+            if f.z_max <= f.z_min {
+                return Err(cfg(
+                    &format!("{field}.z_max"),
+                    format!("{} must exceed z_min ({})", r.z_max, r.z_min),
                 ));
             }
             Ok(f)
@@ -266,11 +272,23 @@ impl ValveParams {
                 .iter()
                 .enumerate()
                 .map(|(i, b)| {
-                    Ok(PortBand {
+                    let band = PortBand {
                         name: b.name.clone(),
                         z_min: len(&format!("port[{i}].z_min"), &b.z_min)?,
                         z_max: len(&format!("port[{i}].z_max"), &b.z_max)?,
-                    })
+                    };
+                    // Before the holes are put in bands: an inverted band holds none, and
+                    // the hole would be blamed.
+                    if band.z_max <= band.z_min {
+                        return Err(cfg(
+                            &format!("port[{i}].z_max"),
+                            format!(
+                                "{} must exceed z_min ({}): the band of port {} is inverted",
+                                b.z_max, b.z_min, b.name
+                            ),
+                        ));
+                    }
+                    Ok(band)
                 })
                 .collect::<Result<_>>()?,
             grooves: raw
@@ -302,6 +320,21 @@ impl ValveParams {
                 .map(|(i, c)| circle(format!("sleeve.hole[{i}]"), c))
                 .collect::<Result<_>>()?,
         };
+        for (part, (z0, z1), (raw0, raw1)) in [
+            ("spool", p.spool_z, (&raw.spool.z_start, &raw.spool.z_end)),
+            (
+                "sleeve",
+                p.sleeve_z,
+                (&raw.sleeve.z_start, &raw.sleeve.z_end),
+            ),
+        ] {
+            if z1 <= z0 {
+                return Err(cfg(
+                    &format!("{part}.z_end"),
+                    format!("{raw1} must exceed {part}.z_start ({raw0}): the part has no length"),
+                ));
+            }
+        }
         if !(1..=12).contains(&p.sectors) {
             return Err(cfg("valve.sectors", "use 1 to 12 sectors".into()));
         }

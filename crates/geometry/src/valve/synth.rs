@@ -8,7 +8,7 @@
 
 use super::manifest::Manifest;
 use super::params::ValveParams;
-use super::tube_mesher::{Cut, Depth, Footprint, TubeSpec, tube_mesh};
+use super::tube_mesher::{Cut, Depth, Footprint, TubeSpec, tube_mesh_named};
 use super::units::length_unit;
 use crate::error::Result;
 use crate::mesh::{Mesh, write_obj, write_stl};
@@ -45,55 +45,101 @@ fn sector_angle(p: &ValveParams, k: usize, local: f64) -> f64 {
     (k as f64 + 0.5) * TAU / p.sectors as f64 + local
 }
 
+/// Cuts of one part, each with the parameter file entry it comes from.
+#[derive(Default)]
+struct Cuts {
+    cuts: Vec<Cut>,
+    /// e.g. `spool.groove[2] ("C P-LG") in sector 1 of 4`.
+    entries: Vec<String>,
+}
+
+impl Cuts {
+    fn push(&mut self, cut: Cut, entry: String, label: &str, k: usize, sectors: usize) {
+        let label = if label.is_empty() {
+            String::new()
+        } else {
+            format!(" ({label:?})")
+        };
+        self.cuts.push(cut);
+        self.entries
+            .push(format!("{entry}{label} in sector {} of {sectors}", k + 1));
+    }
+}
+
 /// The spool's and the sleeve's cuts, all sectors.
-fn cuts(p: &ValveParams) -> (Vec<Cut>, Vec<Cut>) {
+fn cuts(p: &ValveParams) -> (Cuts, Cuts) {
     let r_s = p.spool_radius();
-    let mut spool = Vec::new();
-    let mut sleeve = Vec::new();
+    let mut spool = Cuts::default();
+    let mut sleeve = Cuts::default();
+    let n = p.sectors;
     for k in 0..p.sectors {
-        for g in &p.grooves {
-            spool.push(Cut {
-                footprint: Footprint::Rect {
-                    theta0: sector_angle(p, k, g.angle_min),
-                    theta1: sector_angle(p, k, g.angle_max),
-                    z0: g.z_min,
-                    z1: g.z_max,
+        for (i, g) in p.grooves.iter().enumerate() {
+            spool.push(
+                Cut {
+                    footprint: Footprint::Rect {
+                        theta0: sector_angle(p, k, g.angle_min),
+                        theta1: sector_angle(p, k, g.angle_max),
+                        z0: g.z_min,
+                        z1: g.z_max,
+                    },
+                    depth: Depth::Groove {
+                        bottom_radius: r_s - g.depth,
+                    },
                 },
-                depth: Depth::Groove {
-                    bottom_radius: r_s - g.depth,
-                },
-            });
+                format!("spool.groove[{i}]"),
+                &g.name,
+                k,
+                n,
+            );
         }
-        for s in &p.tank_slots {
-            spool.push(Cut {
-                footprint: Footprint::Rect {
-                    theta0: sector_angle(p, k, s.angle_min),
-                    theta1: sector_angle(p, k, s.angle_max),
-                    z0: s.z_min,
-                    z1: s.z_max,
+        for (i, s) in p.tank_slots.iter().enumerate() {
+            spool.push(
+                Cut {
+                    footprint: Footprint::Rect {
+                        theta0: sector_angle(p, k, s.angle_min),
+                        theta1: sector_angle(p, k, s.angle_max),
+                        z0: s.z_min,
+                        z1: s.z_max,
+                    },
+                    depth: Depth::Through,
                 },
-                depth: Depth::Through,
-            });
+                format!("spool.tank_slot[{i}]"),
+                &s.name,
+                k,
+                n,
+            );
         }
-        for h in &p.tank_holes {
-            spool.push(Cut {
-                footprint: Footprint::Circle {
-                    theta: sector_angle(p, k, h.angle),
-                    z: h.z,
-                    radius: h.diameter / 2.0,
+        for (i, h) in p.tank_holes.iter().enumerate() {
+            spool.push(
+                Cut {
+                    footprint: Footprint::Circle {
+                        theta: sector_angle(p, k, h.angle),
+                        z: h.z,
+                        radius: h.diameter / 2.0,
+                    },
+                    depth: Depth::Through,
                 },
-                depth: Depth::Through,
-            });
+                format!("spool.tank_hole[{i}]"),
+                "",
+                k,
+                n,
+            );
         }
-        for h in &p.sleeve_holes {
-            sleeve.push(Cut {
-                footprint: Footprint::Circle {
-                    theta: sector_angle(p, k, h.angle),
-                    z: h.z,
-                    radius: h.diameter / 2.0,
+        for (i, h) in p.sleeve_holes.iter().enumerate() {
+            sleeve.push(
+                Cut {
+                    footprint: Footprint::Circle {
+                        theta: sector_angle(p, k, h.angle),
+                        z: h.z,
+                        radius: h.diameter / 2.0,
+                    },
+                    depth: Depth::Through,
                 },
-                depth: Depth::Through,
-            });
+                format!("sleeve.hole[{i}]"),
+                &format!("port {}", h.port),
+                k,
+                n,
+            );
         }
     }
     (spool, sleeve)
@@ -123,9 +169,11 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
         min_meridians: 0,
         rim_spacing: opts.rim_spacing.unwrap_or(0.0),
     };
-    let build = |spec: &TubeSpec, cuts: &[Cut]| -> Result<Mesh> {
+    let build = |spec: &TubeSpec, named: &Cuts| -> Result<Mesh> {
+        let (cuts, entries) = (&named.cuts[..], &named.entries);
+        let name = |k: usize| entries[k].clone();
         let mut spec = spec.clone();
-        let mut m = tube_mesh(&spec, cuts)?;
+        let mut m = tube_mesh_named(&spec, cuts, &name)?;
         if let Some(target) = opts.min_triangles {
             // Triangles grow about linearly with the meridians: scale, then top up.
             while m.triangle_count() < target {
@@ -134,7 +182,7 @@ pub fn reference_valve(p: &ValveParams, opts: &SynthOptions) -> Result<Reference
                 let factor = target as f64 / m.triangle_count() as f64;
                 spec.min_meridians =
                     ((meridians as f64 * factor * 1.02).ceil() as usize).max(meridians + 1);
-                m = tube_mesh(&spec, cuts)?;
+                m = tube_mesh_named(&spec, cuts, &name)?;
             }
         }
         m.transform(|v| [v[0] * 1e3, v[1] * 1e3, v[2] * 1e3]);

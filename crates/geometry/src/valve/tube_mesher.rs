@@ -121,14 +121,27 @@ const LEVEL_OUT: u8 = 1;
 
 /// Build the mesh (coordinates in metres, axis z through the origin).
 pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
+    tube_mesh_named(spec, cuts, &|k| format!("cut {k}"))
+}
+
+/// [`tube_mesh`], with `name(k)` naming cut k in the messages (the generator gives the
+/// parameter file's entry, so that the user knows which feature to move).
+pub fn tube_mesh_named(
+    spec: &TubeSpec,
+    cuts: &[Cut],
+    name: &dyn Fn(usize) -> String,
+) -> Result<Mesh> {
     let bad = |message: String| GeometryError::InvalidGeometry {
         path: "generator".into(),
         message,
     };
     if !(spec.r_in > 0.0 && spec.r_out > spec.r_in && spec.z1 > spec.z0) {
         return Err(bad(format!(
-            "tube radii {} < {} and length {}..{} m are not a tube",
-            spec.r_in, spec.r_out, spec.z0, spec.z1
+            "tube radii {:.4} mm < {:.4} mm and length {:.3} mm .. {:.3} mm are not a tube",
+            spec.r_in * 1e3,
+            spec.r_out * 1e3,
+            spec.z0 * 1e3,
+            spec.z1 * 1e3
         )));
     }
     // Put the mesh seam (θ' = 0) in a gap between cuts, mesh in θ' and rotate back.
@@ -148,7 +161,12 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
             } => {
                 let m = circle_sides(radius, spec.chord_error);
                 if z - radius <= spec.z0 || z + radius >= spec.z1 {
-                    return Err(bad(format!("cut {k} reaches an end of the part")));
+                    return Err(bad(format!(
+                        "{} reaches an end of the part (z {:.3} mm .. {:.3} mm)",
+                        name(k),
+                        spec.z0 * 1e3,
+                        spec.z1 * 1e3
+                    )));
                 }
                 (0..=m / 2)
                     .rev()
@@ -163,7 +181,11 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
             } => {
                 if !(theta1 > theta0 && z1 > z0) || z0 <= spec.z0 || z1 >= spec.z1 {
                     return Err(bad(format!(
-                        "cut {k}: rectangle is empty or reaches an end of the part"
+                        "{}: rectangle is empty or reaches an end of the part (z {:.3} mm .. \
+                         {:.3} mm)",
+                        name(k),
+                        spec.z0 * 1e3,
+                        spec.z1 * 1e3
                     )));
                 }
                 vec![theta0, theta1]
@@ -171,13 +193,16 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
         };
         if thetas[0] < 0.0 || *thetas.last().unwrap() >= TAU {
             return Err(bad(format!(
-                "cut {k} crosses the seam θ = 0: move the pattern so that no feature crosses it"
+                "{} crosses the seam θ = 0: move the pattern so that no feature crosses it",
+                name(k)
             )));
         }
         if let Depth::Groove { bottom_radius } = cut.depth {
             if !(bottom_radius > spec.r_in && bottom_radius < spec.r_out) {
                 return Err(bad(format!(
-                    "cut {k}: groove bottom radius {bottom_radius} m is not inside the wall"
+                    "{}: groove bottom radius {:.4} mm is not inside the wall",
+                    name(k),
+                    bottom_radius * 1e3
                 )));
             }
             if !radii_levels.contains(&bottom_radius) {
@@ -276,9 +301,9 @@ pub fn tube_mesh(spec: &TubeSpec, cuts: &[Cut]) -> Result<Mesh> {
         for w in ks.windows(2) {
             if zr(w[0], i).1 >= zr(w[1], i).0 {
                 return Err(bad(format!(
-                    "cuts {} and {} overlap at θ = {:.4}°: features must not touch",
-                    w[0],
-                    w[1],
+                    "{} and {} overlap at θ = {:.4}°: features must not touch",
+                    name(w[0]),
+                    name(w[1]),
                     lines[i].to_degrees()
                 )));
             }
