@@ -146,6 +146,32 @@ pub fn plot(csv_path: &Path, out_dir: &Path) -> Result<(), String> {
     }
     // Two chamber cycles (360°/(N−1) each) show the shape; the whole revolution is in the CSV.
     let window = 2.0 * 360.0 / (n.max(2) - 1) as f64;
+    // The axis says "first {window}°" and the title gives the ripple over it: a table that
+    // does not hold that (a truncated file) would be drawn and labelled as if it did.
+    let (first, last) = (angle.first().copied(), angle.last().copied());
+    let step = match angle {
+        [a, b, ..] => b - a,
+        _ => 0.0,
+    };
+    let covers = match (first, last) {
+        (Some(a), Some(b)) => {
+            a.abs() < 1e-6 && step > 0.0 && (b >= window - 1e-6 || b + step >= 360.0 - 1e-6)
+        }
+        _ => false,
+    };
+    if !covers {
+        return Err(format!(
+            "{}: the table holds gear angles {} in {} row(s); the plot shows the first \
+             {window:.0}° (two chamber cycles) of a whole revolution from 0°, as `flowareas \
+             gerotor` writes it. Is the file truncated? Regenerate it with flowareas gerotor",
+            csv_path.display(),
+            match (first, last) {
+                (Some(a), Some(b)) => format!("{a}° .. {b}°"),
+                _ => "none".to_string(),
+            },
+            angle.len()
+        ));
+    }
     let series = |name: &str| -> Result<Vec<(f64, f64)>, String> {
         let y = cols
             .get(name)

@@ -258,3 +258,28 @@ fn a_coarse_step_does_not_doubt_a_right_manifest() {
         );
     }
 }
+
+/// An orbit table cut short (`head -50 areas/orbit_60.csv`: 4.8° of the revolution) is
+/// refused by `plot`, instead of drawn and labelled "first 120°" with a ripple over 4.8°.
+#[test]
+fn plot_refuses_an_orbit_table_that_does_not_hold_what_it_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../areas/orbit_60.csv");
+    let text = std::fs::read_to_string(shipped).unwrap();
+    let head: String = text.lines().take(50).map(|l| format!("{l}\n")).collect();
+    let csv = dir.path().join("orbit_short.csv");
+    std::fs::write(&csv, head).unwrap();
+    let out = dir.path().join("plots");
+    let o = flowareas(&["plot", s(&csv), "--out", s(&out)]);
+    assert_fails(&o, "0° .. 4.8° in 49 row(s)", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("orbit_short.csv") && err.contains("first 120°") && err.contains("truncated"),
+        "{err}"
+    );
+    // The whole table still plots.
+    let full = dir.path().join("orbit_60.csv");
+    std::fs::write(&full, &text).unwrap();
+    let o = flowareas(&["plot", s(&full), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
