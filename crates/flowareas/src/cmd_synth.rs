@@ -38,6 +38,23 @@ pub fn run(a: &SynthArgs) -> Result<(), String> {
         .map(|t| t.get("gerotor").is_some_and(|v| v.is_table()))
         .unwrap_or(false);
     if is_gerotor {
+        // The valve generator's resolution options mean nothing to the orbit motor's, whose
+        // resolution is in its parameter file: refused, rather than silently ignored.
+        for (given, option) in [
+            (a.chord_error.is_some(), "--chord-error"),
+            (a.min_triangles.is_some(), "--min-triangles"),
+        ] {
+            if given {
+                return Err(format!(
+                    "{}: {option} does not apply to an orbit-motor parameter file (a \
+                     [gerotor] table): it sets the valve generator's resolution. Set the \
+                     gerotor's in the file (rotor_segments_per_tooth, roller_segments, \
+                     bore_segments, opening_segments, commutator_port_segments) and leave \
+                     {option} out",
+                    a.params.display()
+                ));
+            }
+        }
         return crate::cmd_gerotor::synth(&a.params, &a.out);
     }
     if let Some(n) = a.min_triangles

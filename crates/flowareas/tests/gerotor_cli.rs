@@ -283,3 +283,51 @@ fn plot_refuses_an_orbit_table_that_does_not_hold_what_it_shows() {
     let o = flowareas(&["plot", s(&full), "--out", s(&out)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// The valve generator's resolution options are refused for an orbit-motor parameter file
+/// (they were silently ignored), and a negative contact tolerance in a gerotor manifest is a
+/// key error, not a failed run blaming the kinematics.
+#[test]
+fn options_and_keys_that_do_not_apply_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("meshes");
+    for (option, value) in [("--chord-error", "0.01 mm"), ("--min-triangles", "100000")] {
+        let o = flowareas(&["synth", &params(), option, value, "--out", s(&out)]);
+        assert_fails(&o, option, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("gerotor_60.toml") && err.contains("does not apply"),
+            "{err}"
+        );
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes");
+    for part in [
+        "rotor",
+        "stator",
+        "openings",
+        "commutator_in",
+        "commutator_out",
+    ] {
+        let f = format!("gerotor_orbit_60_{part}.stl");
+        std::fs::copy(shipped.join(&f), dir.path().join(&f)).unwrap();
+    }
+    let text = std::fs::read_to_string(shipped.join("gerotor_orbit_60.manifest.toml")).unwrap();
+    let manifest = dir.path().join("gerotor_orbit_60.manifest.toml");
+    let negative = text.replace(
+        "contact_tolerance = \"0.005 mm\"",
+        "contact_tolerance = \"-1 mm\"",
+    );
+    assert_ne!(negative, text);
+    std::fs::write(&manifest, negative).unwrap();
+    let areas = dir.path().join("areas");
+    let o = flowareas(&[
+        "gerotor",
+        s(&dir.path().join("gerotor_orbit_60_rotor.stl")),
+        s(&dir.path().join("gerotor_orbit_60_stator.stl")),
+        "--out",
+        s(&areas),
+    ]);
+    assert_fails(&o, "checks.contact_tolerance", &areas);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("'-1 mm'") && err.contains("≥ 0"), "{err}");
+}

@@ -230,7 +230,19 @@ impl GerotorManifest {
         let contact_tolerance = match doc.get("checks").and_then(|v| v.as_table()) {
             Some(t) => match t.get("contact_tolerance") {
                 Some(toml::Value::String(s)) => {
-                    parse_quantity(s, Dimension::Length, path, "checks.contact_tolerance")?
+                    let t = parse_quantity(s, Dimension::Length, path, "checks.contact_tolerance")?;
+                    // A negative tolerance would demand a gap everywhere, which sealing
+                    // contacts never have: every run would fail blaming the kinematics.
+                    if !(t >= 0.0 && t.is_finite()) {
+                        return Err(cfg(
+                            "checks.contact_tolerance",
+                            format!(
+                                "'{s}': the largest rotor/stator overlap accepted must be a \
+                                 length ≥ 0 (default \"0.005 mm\")"
+                            ),
+                        ));
+                    }
+                    t
                 }
                 Some(other) => {
                     return Err(cfg(
