@@ -201,3 +201,133 @@ fn bad_input_gives_one_message_and_no_table() {
     let o = flowareas(&["synth", s(&p), "--out", s(&synth_out)]);
     assert_fails(&o, "gerotor.eccentricity", &synth_out);
 }
+
+/// The nominal-displacement check holds the manifest against the chambers' volume swings at
+/// their true extremes, not against the table's ∮ max(dV/dθ, 0): a coarse `--step` makes the
+/// latter fall short (57.56 for 60 cm³ at 5°), and a right manifest must not be doubted for
+/// it, while a wrong one is still caught at that step.
+#[test]
+fn a_coarse_step_does_not_doubt_a_right_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes");
+    for part in [
+        "rotor",
+        "stator",
+        "openings",
+        "commutator_in",
+        "commutator_out",
+    ] {
+        let f = format!("gerotor_orbit_60_{part}.stl");
+        std::fs::copy(shipped.join(&f), dir.path().join(&f)).unwrap();
+    }
+    let manifest = dir.path().join("gerotor_orbit_60.manifest.toml");
+    let text = std::fs::read_to_string(shipped.join("gerotor_orbit_60.manifest.toml")).unwrap();
+    std::fs::write(&manifest, &text).unwrap();
+    let rotor = dir.path().join("gerotor_orbit_60_rotor.stl");
+    let stator = dir.path().join("gerotor_orbit_60_stator.stl");
+    let areas = dir.path().join("areas");
+    let run = |step: &str| {
+        let o = flowareas(&[
+            "gerotor",
+            s(&rotor),
+            s(&stator),
+            "--step",
+            step,
+            "--out",
+            s(&areas),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "--step {step}: {err}");
+        err
+    };
+    for step in ["5", "3", "10", "0.5"] {
+        let err = run(step);
+        assert!(
+            !err.contains("is this the manifest"),
+            "--step {step}: {err}"
+        );
+    }
+    let wrong = text.replace("displacement = \"60 cm³\"", "displacement = \"62 cm³\"");
+    assert_ne!(wrong, text);
+    std::fs::write(&manifest, wrong).unwrap();
+    for step in ["5", "0.5"] {
+        let err = run(step);
+        assert!(
+            err.contains("is this the manifest") && err.contains("62 cm³"),
+            "--step {step}: {err}"
+        );
+    }
+}
+
+/// An orbit table cut short (`head -50 areas/orbit_60.csv`: 4.8° of the revolution) is
+/// refused by `plot`, instead of drawn and labelled "first 120°" with a ripple over 4.8°.
+#[test]
+fn plot_refuses_an_orbit_table_that_does_not_hold_what_it_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../areas/orbit_60.csv");
+    let text = std::fs::read_to_string(shipped).unwrap();
+    let head: String = text.lines().take(50).map(|l| format!("{l}\n")).collect();
+    let csv = dir.path().join("orbit_short.csv");
+    std::fs::write(&csv, head).unwrap();
+    let out = dir.path().join("plots");
+    let o = flowareas(&["plot", s(&csv), "--out", s(&out)]);
+    assert_fails(&o, "0° .. 4.8° in 49 row(s)", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("orbit_short.csv") && err.contains("first 120°") && err.contains("truncated"),
+        "{err}"
+    );
+    // The whole table still plots.
+    let full = dir.path().join("orbit_60.csv");
+    std::fs::write(&full, &text).unwrap();
+    let o = flowareas(&["plot", s(&full), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The valve generator's resolution options are refused for an orbit-motor parameter file
+/// (they were silently ignored), and a negative contact tolerance in a gerotor manifest is a
+/// key error, not a failed run blaming the kinematics.
+#[test]
+fn options_and_keys_that_do_not_apply_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("meshes");
+    for (option, value) in [("--chord-error", "0.01 mm"), ("--min-triangles", "100000")] {
+        let o = flowareas(&["synth", &params(), option, value, "--out", s(&out)]);
+        assert_fails(&o, option, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("gerotor_60.toml") && err.contains("does not apply"),
+            "{err}"
+        );
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../meshes");
+    for part in [
+        "rotor",
+        "stator",
+        "openings",
+        "commutator_in",
+        "commutator_out",
+    ] {
+        let f = format!("gerotor_orbit_60_{part}.stl");
+        std::fs::copy(shipped.join(&f), dir.path().join(&f)).unwrap();
+    }
+    let text = std::fs::read_to_string(shipped.join("gerotor_orbit_60.manifest.toml")).unwrap();
+    let manifest = dir.path().join("gerotor_orbit_60.manifest.toml");
+    let negative = text.replace(
+        "contact_tolerance = \"0.005 mm\"",
+        "contact_tolerance = \"-1 mm\"",
+    );
+    assert_ne!(negative, text);
+    std::fs::write(&manifest, negative).unwrap();
+    let areas = dir.path().join("areas");
+    let o = flowareas(&[
+        "gerotor",
+        s(&dir.path().join("gerotor_orbit_60_rotor.stl")),
+        s(&dir.path().join("gerotor_orbit_60_stator.stl")),
+        "--out",
+        s(&areas),
+    ]);
+    assert_fails(&o, "checks.contact_tolerance", &areas);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("'-1 mm'") && err.contains("≥ 0"), "{err}");
+}

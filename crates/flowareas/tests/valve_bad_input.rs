@@ -227,6 +227,55 @@ fn open_mesh_at_the_interface_is_an_error_that_says_where() {
     assert!(msg.contains(" mm"), "{msg}");
 }
 
+/// A hole in the bore's land, on the interface surface but cutting no opening's outline (the
+/// sleeve is sliced 0.05 mm inside its wall): the same table as the closed sleeve, with a
+/// warning, both in the manifest's frame and with `axis = "fit"`, as `flowareas check` calls
+/// it tolerated.
+#[test]
+fn a_hole_in_the_bore_land_changes_no_flow_area() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let (ok, stderr) = v.run(&s, &l, &v.manifest());
+    assert!(ok, "{stderr}");
+    let closed = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+    let sleeve = v.mesh("sleeve.stl");
+    // A bore triangle of the land between a P hole (z = 29 mm) and an RG hole (z = 36 mm),
+    // as the review's sleeve_hole.stl (θ ≈ 20°, z ≈ 32 mm): its corners are on the bore.
+    let open = without_triangle(&sleeve, |c| {
+        let z = (c[0][2] + c[1][2] + c[2][2]) / 3.0;
+        let theta = c.iter().map(|c| c[1].atan2(c[0]).to_degrees()).sum::<f64>() / 3.0;
+        c.iter().all(|c| (radius(*c) - 17.5).abs() < 1e-3)
+            && (31.0..34.0).contains(&z)
+            && (19.5..20.5).contains(&theta)
+    });
+    let p = v.path("sleeve_land_hole.stl");
+    write_stl(&p, &open).unwrap();
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let declared = "[axis]\norigin = [0.0, 0.0, 0.0]\ndirection = [0.0, 0.0, 1.0]\nreference = [1.0, 0.0, 0.0]\n";
+    assert!(text.contains(declared), "{text}");
+    let fit = v.path("fit.manifest.toml");
+    std::fs::write(
+        &fit,
+        format!("axis = \"fit\"\n{}", text.replace(declared, "")),
+    )
+    .unwrap();
+    for manifest in [v.manifest(), fit] {
+        let (ok, stderr) = v.run(&s, &p, &manifest);
+        assert!(ok, "{}: {stderr}", manifest.display());
+        assert!(
+            stderr.contains("warning")
+                && stderr.contains("sleeve_land_hole.stl")
+                && stderr.contains("tolerated")
+                && stderr.contains("does not cut an opening's outline"),
+            "{stderr}"
+        );
+        if manifest == v.manifest() {
+            let table = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+            assert!(table == closed, "the land hole changed the table");
+        }
+    }
+}
+
 #[test]
 fn open_mesh_away_from_the_interface_is_a_warning_with_its_location() {
     let v = Valve::new();
@@ -241,7 +290,8 @@ fn open_mesh_away_from_the_interface_is_a_warning_with_its_location() {
     assert!(ok, "{stderr}");
     assert!(
         stderr.contains("warning")
-            && stderr.contains("not watertight away from the interface")
+            && stderr.contains("not watertight")
+            && stderr.contains("tolerated")
             && stderr.contains("near ("),
         "{stderr}"
     );
@@ -511,4 +561,87 @@ fn a_triangle_count_short_of_the_file_is_named() {
     std::fs::write(&p, &padded).unwrap();
     let (ok, stderr) = v.run(&s, &p, &v.manifest());
     assert!(ok, "{stderr}");
+}
+
+/// The seven standard columns are the contract with the simulator: a manifest that lacks a
+/// port of the six passages a steering unit needs (R left out, RG misspelt as a second LG) is
+/// an error naming the port and the connections, not a table without RG-R and R-T; without
+/// LS (optional) the table still has all seven columns, LS-T zeros.
+#[test]
+fn a_missing_standard_port_is_an_error_and_ls_t_is_always_there() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let text = std::fs::read_to_string(v.manifest()).unwrap();
+    let r_band = "[[port]]\nname = \"R\"\nz_min = \"41 mm\"\nz_max = \"45 mm\"\n";
+    assert!(text.contains(r_band), "{text}");
+    let no_r = v.path("no_r.toml");
+    std::fs::write(&no_r, text.replace(r_band, "")).unwrap();
+    v.fails(
+        &s,
+        &l,
+        &no_r,
+        &["no_r.toml", "port", "no [[port]] named R", "RG-R, R-T"],
+    );
+    let rg_as_lg = v.path("rg_as_lg.toml");
+    std::fs::write(&rg_as_lg, text.replace("name = \"RG\"", "name = \"LG\"")).unwrap();
+    v.fails(
+        &s,
+        &l,
+        &rg_as_lg,
+        &["rg_as_lg.toml", "no [[port]] named RG", "P-RG, RG-R"],
+    );
+    // Without LS: the LS bands' sleeve holes are warned of, and LS-T is a column of zeros.
+    let ls_bands = [
+        "[[port]]\nname = \"LS\"\nz_min = \"6 mm\"\nz_max = \"10 mm\"\n",
+        "[[port]]\nname = \"LS\"\nz_min = \"48 mm\"\nz_max = \"52 mm\"\n",
+    ];
+    let mut no_ls_text = text.clone();
+    for b in ls_bands {
+        assert!(no_ls_text.contains(b), "{text}");
+        no_ls_text = no_ls_text.replace(b, "");
+    }
+    let no_ls = v.path("no_ls.toml");
+    std::fs::write(&no_ls, no_ls_text).unwrap();
+    let (ok, stderr) = v.run(&s, &l, &no_ls);
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(v.path("areas/rotary_valve.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for c in ["P-LG", "P-RG", "LG-L", "RG-R", "L-T", "R-T", "LS-T"] {
+        assert!(
+            header.contains(&format!("{c}_area_mm2").as_str()),
+            "{c} missing: {header:?}"
+        );
+    }
+    let j = header.iter().position(|h| *h == "LS-T_area_mm2").unwrap();
+    assert!(
+        csv.lines()
+            .skip(1)
+            .all(|row| row.split(',').nth(j).unwrap().parse::<f64>().unwrap() == 0.0),
+        "LS-T should be zeros without an LS port"
+    );
+}
+
+/// A sleeve opening in no port band is named at its angle within a turn: the LS holes at
+/// θ = 0 (the slicer's centre a hair below 2π) are at 0.00°, not 360.00°.
+#[test]
+fn an_unbanded_opening_at_a_full_turn_is_named_at_zero_degrees() {
+    let v = Valve::new();
+    let (s, l) = v.good_pair();
+    let mut text = std::fs::read_to_string(v.manifest()).unwrap();
+    for b in [
+        "[[port]]\nname = \"LS\"\nz_min = \"6 mm\"\nz_max = \"10 mm\"\n",
+        "[[port]]\nname = \"LS\"\nz_min = \"48 mm\"\nz_max = \"52 mm\"\n",
+    ] {
+        assert!(text.contains(b), "{text}");
+        text = text.replace(b, "");
+    }
+    let no_ls = v.path("no_ls.toml");
+    std::fs::write(&no_ls, text).unwrap();
+    let (ok, stderr) = v.run(&s, &l, &no_ls);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("a sleeve opening at θ = 0.00°, z = 8.000 mm lies in no port band"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("360.00°"), "{stderr}");
 }

@@ -13,7 +13,8 @@ use crate::scan::{self, FittedFrame, FrameHint};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// Connections every table has (when their ports are declared), in this order.
+/// Connections every table has, in this order (zeros if never open, LS-T also when the
+/// manifest has no LS port).
 pub const STANDARD: [&str; 7] = ["P-LG", "P-RG", "LG-L", "RG-R", "L-T", "R-T", "LS-T"];
 
 /// Sweep settings.
@@ -384,24 +385,35 @@ fn mirror_opening(
 }
 
 /// Both parts in the valve frame (metres) checked on their own ([`Part::in_frame`]), in
-/// parallel; the spool's error, if any, comes first, and its warnings before the sleeve's.
+/// parallel, each closed where its slicing cylinder (`slices`: spool, sleeve radius, metres)
+/// cuts it; the spool's error, if any, comes first, and its warnings before the sleeve's.
 fn parts_in_frame(
     paths: [&Path; 2],
     meshes: [Mesh; 2],
     sha: [String; 2],
     manifest: &Manifest,
+    slices: [f64; 2],
     warnings: &mut Vec<String>,
 ) -> Result<(Part, Part)> {
     let [spool_path, sleeve_path] = paths;
     let [spool_mesh, sleeve_mesh] = meshes;
     let [spool_sha, sleeve_sha] = sha;
-    let check = |path, role, mesh, sha| {
+    let [spool_slice, sleeve_slice] = slices;
+    let check = |path, role, mesh, sha, slice| {
         let mut w = Vec::new();
-        Part::in_frame(path, role, mesh, sha, manifest, &mut w).map(|p| (p, w))
+        Part::in_frame(path, role, mesh, sha, manifest, slice, &mut w).map(|p| (p, w))
     };
     let (spool, sleeve) = rayon::join(
-        || check(spool_path, Role::Spool, spool_mesh, spool_sha),
-        || check(sleeve_path, Role::Sleeve, sleeve_mesh, sleeve_sha),
+        || check(spool_path, Role::Spool, spool_mesh, spool_sha, spool_slice),
+        || {
+            check(
+                sleeve_path,
+                Role::Sleeve,
+                sleeve_mesh,
+                sleeve_sha,
+                sleeve_slice,
+            )
+        },
     );
     let (spool, ws) = spool?;
     let (sleeve, wb) = sleeve?;
@@ -428,7 +440,14 @@ fn fitted_pair(
     depth: f64,
     warnings: &mut Vec<String>,
 ) -> Result<(Part, Part, Sliced, FrameReport)> {
-    let (spool, sleeve) = parts_in_frame(paths, [c.spool, c.sleeve], sha, manifest, warnings)?;
+    // Where `flow_table_sensed` slices in the fitted frame: just outside the fitted surfaces.
+    let unit = manifest.unit.metres;
+    let slices = [
+        c.frame.radius_spool * unit - depth,
+        c.frame.radius_bore * unit + depth,
+    ];
+    let (spool, sleeve) =
+        parts_in_frame(paths, [c.spool, c.sleeve], sha, manifest, slices, warnings)?;
     let report = FrameReport {
         used: "fitted",
         fitted: Some(c.frame),
@@ -539,6 +558,52 @@ pub fn angles(step_deg: f64, range_deg: f64) -> std::result::Result<Vec<f64>, St
     }
     let n = n.round() as i64;
     Ok((-n..=n).map(|i| i as f64 * step_deg).collect())
+}
+
+/// An angle in degrees put in [0°, 360°) as it prints with `decimals` decimals: an opening
+/// centred a hair below a full turn (the slicer's θ is in [0, 2π)) is at 0.00°, not 360.00°.
+fn degrees_in_a_turn(deg: f64, decimals: i32) -> f64 {
+    let d = deg.rem_euclid(360.0);
+    let scale = 10f64.powi(decimals);
+    if (d * scale).round() >= 360.0 * scale {
+        0.0
+    } else {
+        d
+    }
+}
+
+/// Ports a steering unit's table needs: the first six [`STANDARD`] connections (metering in,
+/// out to the cylinder lines, return of the other line) are its passages, and without any one
+/// of them it cannot steer one way (the simulator refuses such a table), so a manifest that
+/// lacks P, LG, RG, L or R, e.g. a port renamed or left out, is an error before anything is
+/// computed, rather than a table missing columns. LS is optional (LS-T is then zeros).
+fn check_standard_ports(manifest: &Manifest, path: &Path) -> Result<()> {
+    let names = manifest.port_names();
+    let missing: Vec<&str> = ["P", "LG", "RG", "L", "R"]
+        .into_iter()
+        .filter(|p| !names.iter().any(|n| n == p))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let lost: Vec<&str> = STANDARD
+        .into_iter()
+        .filter(|c| c.split('-').any(|p| missing.contains(&p)))
+        .collect();
+    Err(GeometryError::Config {
+        path: path.into(),
+        field: "port".into(),
+        message: format!(
+            "no [[port]] named {} (the manifest declares {}): a steering unit's table needs \
+             the connections {}, which need port{} {}. Declare every port P, LG, RG, L, R (LS \
+             optional; T is the spool bore) with name = \"...\" spelled so and its band",
+            missing.join(", "),
+            names.join(", "),
+            lost.join(", "),
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", ")
+        ),
+    })
 }
 
 /// Read both parts and the manifest and compute the table.
@@ -708,6 +773,7 @@ fn read_inputs(
     phase: &dyn Fn(&str),
 ) -> Result<Inputs> {
     let manifest = Manifest::read(manifest_path)?;
+    check_standard_ports(&manifest, manifest_path)?;
     let angle_list = angles(opts.step_deg, opts.range_deg).map_err(|m| GeometryError::Config {
         path: manifest_path.into(),
         field: "--step/--range".into(),
@@ -849,6 +915,7 @@ fn flow_table_sensed(
                 [spool_mesh, sleeve_mesh],
                 [spool_sha, sleeve_sha],
                 manifest,
+                [r_i - depth, r_i + depth],
                 &mut warnings,
             )?;
             let report = FrameReport {
@@ -997,7 +1064,7 @@ fn tabulate(
                 "{}: a sleeve opening at θ = {:.2}°, z = {:.3} mm lies in no port band of the \
                  manifest and is ignored",
                 sleeve_path.display(),
-                (o.centre()[0] / r_i).to_degrees(),
+                degrees_in_a_turn((o.centre()[0] / r_i).to_degrees(), 2),
                 z * 1e3
             )),
         }
@@ -1097,36 +1164,40 @@ fn tabulate(
             fwd
         }
     };
-    let mut keys: Vec<(usize, usize)> = Vec::new();
+    // The seven standard columns always, in this order: the ports of the first six are
+    // required (`check_standard_ports`), and LS-T without an LS port is zeros, as a
+    // connection that never opens.
+    let mut keys: Vec<Option<(usize, usize)>> = Vec::new();
+    let mut columns: Vec<String> = Vec::new();
     for s in STANDARD {
         let (a, b) = s.split_once('-').unwrap();
-        let ia = if a == TANK {
-            Some(n)
-        } else {
-            names.iter().position(|p| p == a)
+        let index = |p: &str| {
+            if p == TANK {
+                Some(n)
+            } else {
+                names.iter().position(|q| q == p)
+            }
         };
-        let ib = if b == TANK {
-            Some(n)
-        } else {
-            names.iter().position(|p| p == b)
-        };
-        if let (Some(ia), Some(ib)) = (ia, ib) {
-            keys.push((ia.min(ib), ia.max(ib)));
-        }
+        keys.push(match (index(a), index(b)) {
+            (Some(ia), Some(ib)) => Some((ia.min(ib), ia.max(ib))),
+            _ => None,
+        });
+        columns.push(s.to_string());
     }
     let mut extra: Vec<(usize, usize)> = sweep.iter().flat_map(|m| m.keys().copied()).collect();
     extra.sort();
     extra.dedup();
     for k in extra {
-        if !keys.contains(&k) {
-            keys.push(k);
+        if !keys.contains(&Some(k)) {
+            keys.push(Some(k));
+            columns.push(name(k.0, k.1));
         }
     }
     let rows = sweep
         .iter()
         .map(|m| {
             keys.iter()
-                .map(|k| m.get(k).copied().unwrap_or_default())
+                .map(|k| k.and_then(|k| m.get(&k).copied()).unwrap_or_default())
                 .collect()
         })
         .collect();
@@ -1151,7 +1222,7 @@ fn tabulate(
     };
     Ok(FlowTable {
         angles_deg: ctx.angle_list.to_vec(),
-        connections: keys.iter().map(|&(a, b)| name(a, b)).collect(),
+        connections: columns,
         rows,
         warnings,
         summary,
