@@ -334,3 +334,42 @@ fn compare_on_the_shipped_road_campaign_finds_the_direction_dependent_torque() {
     assert_eq!(summary["measurement"]["warnings"], serde_json::json!([]));
     assert!(!err.contains("warning"), "{err}");
 }
+
+/// `steer compare CAMPAIGN --model baseline --out OUT`.
+fn compare_baseline(campaign: &Path, out: &Path) -> std::process::Output {
+    steer(&[
+        "compare",
+        campaign.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn a_pressure_error_is_read_as_a_magnitude_and_no_split_rests_on_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = compare_baseline(
+        &repo().join("sim/campaigns/synthetic/campaign.toml"),
+        &dir.path().join("syn"),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // clockwise the model's p_R is above the measured one (133.5 vs 129.7 bar): too large, not
+    // too small, and anticlockwise the bias is within the noise: no split is claimed
+    assert!(
+        !err.contains("p_R_bar: the error depends on direction"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "p_R_bar: the error is larger clockwise: the model's magnitude is too large by"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("anticlockwise it is within the noise"),
+        "{err}"
+    );
+}

@@ -95,6 +95,18 @@ impl Channel {
         }
     }
 
+    /// Whether the channel's values carry the direction of steering (angles and the torque,
+    /// negative while turning clockwise); pressures and the supply flow are magnitudes, the
+    /// same sign both ways.
+    pub fn signed_by_direction(&self) -> bool {
+        match self {
+            Channel::SwAngle | Channel::SwTorque | Channel::ValveAngle | Channel::WheelAngle => {
+                true
+            }
+            Channel::Pressure(_) | Channel::SupplyFlow => false,
+        }
+    }
+
     /// Unit as written in the column name, for reports.
     pub fn unit(&self) -> &'static str {
         match self {

@@ -70,12 +70,17 @@ pub fn findings(
             None => "the summary's stated uncertainty",
         };
         out.push(format!(
-            "{c}: RMS error {:.4} {u} ({:.1}× the noise, σ {:.4} {u}, {source}), mean model − measured {:+.4} {u} (signed: clockwise angles and torques are negative)",
+            "{c}: RMS error {:.4} {u} ({:.1}× the noise, σ {:.4} {u}, {source}), mean model − measured {:+.4} {u} ({sign})",
             all.rms,
             all.rms_over_noise(),
             all.noise,
             all.bias,
             u = c.unit(),
+            sign = if c.signed_by_direction() {
+                "signed: clockwise angles and torques are negative"
+            } else {
+                "a magnitude, of one sign both directions"
+            },
         ));
         // a grouping whose every entry has one value (one relief in the whole campaign)
         // points nowhere: the worst of it is all of it
@@ -105,21 +110,61 @@ pub fn findings(
                 .iter()
                 .find(|e| e.channel == c && e.group == "direction" && e.value == v)
         };
-        if let (Some(cw), Some(ccw)) = (dir("CW"), dir("CCW")) {
-            // in magnitudes: clockwise values are negative, so its magnitude error is −bias
-            let (m_cw, m_ccw) = (-cw.bias, ccw.bias);
-            let noise = 0.5 * (cw.noise + ccw.noise);
-            if (m_cw - m_ccw).abs() > 3.0 * noise && m_cw * m_ccw < 0.0 {
-                out.push(format!(
-                    "{c}: the error depends on direction: the model's magnitude is {} by {:.4} {u} clockwise and {} by {:.4} {u} anticlockwise (a symmetric model cannot produce such a split)",
-                    if m_cw > 0.0 { "too large" } else { "too small" },
-                    m_cw.abs(),
-                    if m_ccw > 0.0 { "too large" } else { "too small" },
-                    m_ccw.abs(),
-                    u = c.unit(),
-                ));
-            }
+        if let (Some(cw), Some(ccw)) = (dir("CW"), dir("CCW"))
+            && let Some(f) = direction_finding(c, cw, ccw)
+        {
+            out.push(f);
         }
     }
     out
+}
+
+/// The direction finding of channel `c` from its clockwise and anticlockwise error rows, or
+/// `None` when the two do not differ beyond the noise. The error is read as a change of the
+/// magnitude: a channel signed by direction (angles, torque) is negative clockwise, so its
+/// clockwise magnitude error is −bias; a pressure or flow is a magnitude both ways. A split
+/// (too large one way, too small the other, which no symmetric model produces) is stated only
+/// when both parts are beyond the noise σ; otherwise the difference is stated as what it is.
+fn direction_finding(c: Channel, cw: &ErrorRow, ccw: &ErrorRow) -> Option<String> {
+    let (m_cw, m_ccw) = if c.signed_by_direction() {
+        (-cw.bias, ccw.bias)
+    } else {
+        (cw.bias, ccw.bias)
+    };
+    let noise = 0.5 * (cw.noise + ccw.noise);
+    if (m_cw - m_ccw).abs() <= 3.0 * noise {
+        return None;
+    }
+    let u = c.unit();
+    let part = |m: f64| {
+        format!(
+            "{} by {:.4} {u} ({:.2} σ)",
+            if m > 0.0 { "too large" } else { "too small" },
+            m.abs(),
+            m.abs() / noise
+        )
+    };
+    if m_cw * m_ccw < 0.0 && m_cw.abs() > noise && m_ccw.abs() > noise {
+        Some(format!(
+            "{c}: the error depends on direction: the model's magnitude is {} clockwise and {} anticlockwise (a symmetric model cannot produce such a split)",
+            part(m_cw),
+            part(m_ccw),
+        ))
+    } else {
+        let (larger, smaller) = if m_cw.abs() > m_ccw.abs() {
+            ("clockwise", "anticlockwise")
+        } else {
+            ("anticlockwise", "clockwise")
+        };
+        let why = if m_cw.abs().min(m_ccw.abs()) <= noise {
+            format!("{smaller} it is within the noise (σ {noise:.4} {u}), so no split is shown")
+        } else {
+            "the same way both directions, not a split".to_string()
+        };
+        Some(format!(
+            "{c}: the error is larger {larger}: the model's magnitude is {} clockwise and {} anticlockwise; {why}",
+            part(m_cw),
+            part(m_ccw),
+        ))
+    }
 }
