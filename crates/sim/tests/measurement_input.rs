@@ -393,3 +393,31 @@ fn a_solver_failure_names_the_run_and_the_trial() {
         );
     }
 }
+
+#[test]
+fn a_summary_table_whose_every_torque_is_masked_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("all_masked.csv");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,,\n20,100,NaN,\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Mask)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("all_masked.csv") && e.contains("no torque is left to compare"),
+        "{e}"
+    );
+    // one torque left is enough
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,,\n20,100,NaN,1.2\n",
+    )
+    .unwrap();
+    assert_eq!(
+        summary_table::read(&p, Missing::Mask).unwrap().masked.len(),
+        3
+    );
+}

@@ -149,6 +149,15 @@ pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
     if rows.is_empty() {
         return Err(err(path, "no data rows".to_string()));
     }
+    if rows
+        .iter()
+        .all(|r| r.torque_cw.is_nan() && r.torque_ccw.is_nan())
+    {
+        return Err(err(
+            path,
+            "every torque (`torque_cw_Nm`, `torque_ccw_Nm`) is missing, so no torque is left to compare; give at least one or drop the table from the campaign".to_string(),
+        ));
+    }
     Ok(SummaryTable {
         path: path.to_path_buf(),
         rows,
