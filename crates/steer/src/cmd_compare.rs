@@ -208,6 +208,7 @@ pub fn write_run_outputs(
         }
     }
     let mut per_run: BTreeMap<usize, String> = BTreeMap::new();
+    let mut plots = std::collections::BTreeSet::new();
     for ((r, c), ks) in &groups {
         let run = &campaign.runs[*r];
         let t = &run.data.time;
@@ -263,8 +264,9 @@ pub fn write_run_outputs(
             );
         }
         let file = format!("{}_{}.svg", run.name, c.column());
-        write_panels(&out.join("plots").join(file), &[main, res_t, res_a], 1)
+        write_panels(&out.join("plots").join(&file), &[main, res_t, res_a], 1)
             .map_err(|e| e.to_string())?;
+        plots.insert(file);
         let csv = per_run.entry(*r).or_default();
         for &k in ks {
             let l = &labels[k];
@@ -283,6 +285,10 @@ pub fn write_run_outputs(
             csv.push('\n');
         }
     }
+    let csvs: std::collections::BTreeSet<String> = per_run
+        .keys()
+        .map(|&r| format!("{}.csv", campaign.runs[r].name))
+        .collect();
     for (r, body) in per_run {
         let mut head = String::from("time_s,sw_angle_deg,channel,direction,phase,measured");
         for (name, _) in series {
@@ -295,6 +301,34 @@ pub fn write_run_outputs(
             &(head + &body),
         )
         .map_err(|e| e.to_string())?;
+    }
+    remove_stale(&out.join("runs"), "csv", &csvs)?;
+    remove_stale(&out.join("plots"), "svg", &plots)
+}
+
+/// Remove the files of `folder` ending in `.ext` that are not in `written`: a reused --out
+/// must not keep an earlier campaign's runs and plots beside the new report. Only that one
+/// kind of file in that one folder is touched; a missing folder has nothing stale.
+fn remove_stale(
+    folder: &Path,
+    ext: &str,
+    written: &std::collections::BTreeSet<String>,
+) -> Result<(), String> {
+    let entries = match std::fs::read_dir(folder) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(format!("{}: {e}", folder.display())),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| format!("{}: {e}", folder.display()))?;
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let is_kind = path.extension().is_some_and(|x| x == ext)
+            && entry.file_type().is_ok_and(|t| t.is_file());
+        if is_kind && !written.contains(&name) {
+            std::fs::remove_file(&path)
+                .map_err(|e| format!("{}: cannot remove the stale file: {e}", path.display()))?;
+        }
     }
     Ok(())
 }

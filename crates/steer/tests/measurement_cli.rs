@@ -373,3 +373,30 @@ fn a_pressure_error_is_read_as_a_magnitude_and_no_split_rests_on_noise() {
         "{err}"
     );
 }
+
+#[test]
+fn a_reused_out_keeps_no_earlier_runs_or_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("x");
+    // an earlier campaign's report, and files of other kinds that must stay
+    for f in ["runs", "plots"] {
+        std::fs::create_dir_all(out.join(f)).unwrap();
+    }
+    for f in [
+        "runs/r50bar_10rpm.csv",
+        "plots/r50bar_10rpm_sw_torque_Nm.svg",
+        "plots/notes.txt",
+        "runs/keep.svg",
+        "mine.csv",
+    ] {
+        std::fs::write(out.join(f), "old").unwrap();
+    }
+    let o = compare_baseline(&c, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("runs/r50bar_10rpm.csv").exists());
+    assert!(!out.join("plots/r50bar_10rpm_sw_torque_Nm.svg").exists());
+    for f in ["plots/notes.txt", "runs/keep.svg", "mine.csv", "errors.csv"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
