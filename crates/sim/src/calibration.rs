@@ -165,6 +165,18 @@ fn gauss_newton(
 
 /// Fit the rig model's column friction to Table 2 at relief pressure `relief` (Pa).
 pub fn calibrate(rig: &Rig, relief: f64, max_iterations: u64) -> Result<Calibration, SimError> {
+    // Table 2's means are of one revolution each way: another travel is another experiment
+    // (a shorter stroke has proportionally more acceleration and reversal in its average)
+    if (rig.travel - std::f64::consts::TAU).abs() > 1e-9 {
+        return Err(SimError::Value {
+            path: rig.path.clone(),
+            key: "travel".into(),
+            message: format!(
+                "{} deg: paper Table 2 was measured over one revolution each way; set travel = \"360 deg\" to calibrate to it",
+                crate::units::readable(rig.travel.to_degrees())
+            ),
+        });
+    }
     for (rpm, _) in TABLE2 {
         if !rig.speeds.iter().any(|s| (s / RPM - rpm).abs() < 1e-9) {
             return Err(SimError::Calibration(format!(

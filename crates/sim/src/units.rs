@@ -311,7 +311,7 @@ pub fn rpm(w: f64) -> f64 {
 }
 
 /// `x` with at most 6 significant digits and no trailing zeros: 1.8, 72, 0.0005, 1e-9.
-fn readable(x: f64) -> String {
+pub fn readable(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
         return x.to_string();
     }

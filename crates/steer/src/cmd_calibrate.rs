@@ -50,6 +50,7 @@ fn report(c: &Calibration, relief_bar: f64, rig: &Rig, update_model: bool) -> se
         "model_file_updated": update_model,
         "target": "paper Table 2: the mean of the clockwise and anticlockwise torques per speed (the split is diagnose's and fit's)",
         "relief_bar_assumed": relief_bar,
+        "travel_deg": rig.travel.to_degrees(),
         "column_friction": {
             "breakaway_Nm": c.friction.breakaway,
             "coulomb_Nm": c.friction.coulomb,

@@ -400,3 +400,32 @@ fn a_reused_out_keeps_no_earlier_runs_or_plots() {
         assert!(out.join(f).is_file(), "{f}");
     }
 }
+
+#[test]
+fn calibrate_refuses_a_travel_other_than_one_revolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("sim/rig/table1.toml")).unwrap();
+    let model = repo().join("sim/models/baseline.toml");
+    let text = text
+        .replace("travel = \"360 deg\"", "travel = \"90 deg\"")
+        .replace(
+            "model = \"../models/baseline.toml\"",
+            &format!("model = {:?}", model.to_string_lossy()),
+        );
+    let rig = dir.path().join("quarter.toml");
+    std::fs::write(&rig, text).unwrap();
+    let out = dir.path().join("cal");
+    let o = steer(&[
+        "calibrate",
+        rig.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("quarter.toml: key `travel`: 90 deg") && err.contains("one revolution"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
