@@ -27,11 +27,15 @@ pub struct Args {
     #[arg(long, default_value_t = 300, value_parser = crate::common::parse_max_points)]
     pub max_points: usize,
     /// Orbit-motor model of the search: "mean-value" (6–7× cheaper evaluations, anchored on
-    /// the model as given; it can miss effects the chamber dynamics shape, such as stiction)
-    /// or "as-model" (the model file's own, e.g. chambers): docs/measurement.md.
-    #[arg(long, default_value = "mean-value")]
+    /// the model as given; it can miss effects the chamber dynamics shape, such as stiction),
+    /// "chambers" (a pressure state per chamber, whatever the model file says) or "as-model"
+    /// (the model file's own): docs/measurement.md.
+    #[arg(long, default_value = "mean-value", value_parser = SEARCH_ORBITS)]
     pub search_orbit: String,
 }
+
+/// Values of `--search-orbit`, one list for the parser, its help and its error.
+const SEARCH_ORBITS: [&str; 3] = ["mean-value", "chambers", "as-model"];
 
 /// A fitted parameter as JSON, in its display unit.
 pub fn fitted_json(p: &Fitted) -> serde_json::Value {
@@ -53,10 +57,8 @@ pub fn run(args: Args) -> Result<(), String> {
     opts.fit.max_points = args.max_points;
     opts.search_orbit = match args.search_orbit.as_str() {
         "as-model" => None,
-        other => Some(
-            OrbitModel::parse(other)
-                .map_err(|e| format!("--search-orbit: {e}, or \"as-model\""))?,
-        ),
+        // the parser admits only SEARCH_ORBITS
+        other => Some(OrbitModel::parse(other).map_err(|e| format!("--search-orbit: {e}"))?),
     };
     let d = crate::progress::counting_runs("diagnose", || diagnose(&campaign, &model, opts))
         .map_err(|e| e.to_string())?;

@@ -429,3 +429,29 @@ fn calibrate_refuses_a_travel_other_than_one_revolution() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn search_orbit_help_and_error_list_the_same_values_and_one_default() {
+    let help = steer(&["diagnose", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let o = steer(&[
+        "diagnose",
+        c.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        dir.path().join("d").to_str().unwrap(),
+        "--search-orbit",
+        "foo",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    let values = "[possible values: mean-value, chambers, as-model]";
+    assert!(err.contains("'foo'") && err.contains(values), "{err}");
+    assert!(!err.contains("default"), "{err}");
+    assert!(help.contains("[default: mean-value]"), "{help}");
+    assert!(help.contains(values), "{help}");
+    assert!(!dir.path().join("d").exists());
+}
