@@ -114,6 +114,15 @@ pub fn run(args: Args) -> Result<(), String> {
     if args.with.is_empty() {
         return Err("--with needs at least one effect".into());
     }
+    // a repeated effect would be fitted as two parameters of one magnitude
+    for (k, name) in args.with.iter().enumerate() {
+        if args.with[..k].contains(name) {
+            return Err(format!(
+                "--with {}: effect `{name}` is named twice; name each effect once",
+                args.with.join(",")
+            ));
+        }
+    }
     let campaign = Campaign::load(&args.input).map_err(|e| e.to_string())?;
     let model = Model::load(&args.model).map_err(|e| e.to_string())?;
     let opts = FitOptions {

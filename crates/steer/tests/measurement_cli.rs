@@ -455,3 +455,27 @@ fn search_orbit_help_and_error_list_the_same_values_and_one_default() {
     assert!(help.contains(values), "{help}");
     assert!(!dir.path().join("d").exists());
 }
+
+#[test]
+fn with_refuses_a_repeated_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("out");
+    let o = steer(&[
+        "fit",
+        c.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--with",
+        "spring_asymmetry,spring_asymmetry",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("effect `spring_asymmetry` is named twice"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
