@@ -421,3 +421,33 @@ fn a_summary_table_whose_every_torque_is_masked_is_an_error() {
         3
     );
 }
+
+#[test]
+fn other_separators_trailing_commas_and_whitespace_lines() {
+    for (sep, what) in [(";", "a semicolon"), ("\t", "a tab")] {
+        let csv = format!("time_s{sep}sw_angle_deg{sep}sw_torque_Nm\n0{sep}0{sep}0.1\n");
+        let e = err(&csv, Missing::Error);
+        assert!(
+            e.contains("runs/a.csv")
+                && e.contains(&format!("separated by {what}"))
+                && e.contains("the separator must be a comma"),
+            "{e}"
+        );
+    }
+    // a spreadsheet export's trailing comma on every line, and lines of only blanks
+    let csv =
+        "time_s,sw_angle_deg,sw_torque_Nm,\n0,0,0.1,\n  \t\n0.01,0.1,0.2,\n \n0.02,0.2,0.3,\n";
+    let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Error).unwrap();
+    assert_eq!(ts.time.len(), 3);
+    assert_eq!(ts.outputs(), vec![Channel::SwTorque]);
+    // but a value under the empty header cell is named
+    let csv = "time_s,sw_angle_deg,sw_torque_Nm,\n0,0,0.1,\n0.01,0.1,0.2,7\n0.02,0.2,0.3,\n";
+    let e = err(csv, Missing::Error);
+    assert!(
+        e.contains("line 3, column 4") && e.contains("empty header cell"),
+        "{e}"
+    );
+    // an empty header cell elsewhere has no name
+    let e = err("time_s,,sw_angle_deg\n0,0,0\n", Missing::Error);
+    assert!(e.contains("column 2: the column has no name"), "{e}");
+}

@@ -86,18 +86,48 @@ pub fn read_from<R: std::io::Read>(
     path: &Path,
     missing: Missing,
 ) -> Result<TimeSeries, SimError> {
+    let bytes = blank_whitespace_lines(reader, path)?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_reader(reader);
+        .from_reader(bytes.as_slice());
     let header = rdr
         .headers()
         .map_err(|e| table_err(path, format!("line 1: cannot read the header: {e}")))?
         .clone();
+    if let Some(sep) = [(";", "a semicolon"), ("\t", "a tab")]
+        .iter()
+        .find(|(c, _)| header.iter().any(|name| name.contains(*c)))
+        .map(|(_, what)| what)
+    {
+        return Err(table_err(
+            path,
+            format!(
+                "line 1: the header is separated by {sep}; the separator must be a comma (export the file as comma-separated, with `.` as the decimal point)"
+            ),
+        ));
+    }
     let mut time_col = None;
     let mut cols: Vec<(usize, Channel)> = Vec::new();
+    // an empty last header cell whose cells are all empty: a trailing comma on every line,
+    // as spreadsheet exports write
+    let mut trailing_col = None;
     for (k, name) in header.iter().enumerate() {
         let here = format!("line 1, column {} (`{name}`)", k + 1);
+        if name.is_empty() {
+            if k + 1 == header.len() && k > 0 {
+                trailing_col = Some(k);
+                continue;
+            }
+            return Err(table_err(
+                path,
+                format!(
+                    "line 1, column {}: the column has no name; name it (known: time_s, {}) or drop it",
+                    k + 1,
+                    known_columns().join(", ")
+                ),
+            ));
+        }
         if name == "time_s" {
             if time_col.replace(k).is_some() {
                 return Err(table_err(path, format!("{here}: `time_s` appears twice")));
@@ -163,6 +193,17 @@ pub fn read_from<R: std::io::Read>(
             table_err(path, format!("line {line}: {e}"))
         })?;
         let line = rec.position().map_or(0, |p| p.line());
+        if let Some(k) = trailing_col
+            && let Some(v) = rec.get(k).filter(|v| !v.is_empty())
+        {
+            return Err(table_err(
+                path,
+                format!(
+                    "line {line}, column {}: value `{v}` under an empty header cell; name the column (or, for a trailing comma on every line, leave its cells empty)",
+                    k + 1
+                ),
+            ));
+        }
         let cell = |k: usize| -> Result<Option<f64>, SimError> {
             let s = rec.get(k).unwrap_or("");
             let here = format!("line {line}, column {} (`{}`)", k + 1, &header[k]);
@@ -271,6 +312,30 @@ pub fn read_from<R: std::io::Read>(
         channels: cols.iter().map(|(_, c)| *c).zip(values).collect(),
         masked,
     })
+}
+
+/// The whole input with each line of only spaces and tabs made empty, so that it is skipped
+/// like a blank line (and the line numbers stay those of the file).
+fn blank_whitespace_lines<R: std::io::Read>(
+    mut reader: R,
+    path: &Path,
+) -> Result<Vec<u8>, SimError> {
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).map_err(|e| SimError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut out = Vec::with_capacity(bytes.len());
+    for line in bytes.split_inclusive(|b| *b == b'\n') {
+        let body = line.strip_suffix(b"\n").unwrap_or(line);
+        let body = body.strip_suffix(b"\r").unwrap_or(body);
+        if !body.is_empty() && body.iter().all(|b| *b == b' ' || *b == b'\t') {
+            out.extend_from_slice(&line[body.len()..]);
+        } else {
+            out.extend_from_slice(line);
+        }
+    }
+    Ok(out)
 }
 
 /// Position of the driving angle among the columns read.
