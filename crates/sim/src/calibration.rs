@@ -179,9 +179,13 @@ pub fn calibrate(rig: &Rig, relief: f64, max_iterations: u64) -> Result<Calibrat
     }
     for (rpm, _) in TABLE2 {
         if !rig.speeds.iter().any(|s| (s / RPM - rpm).abs() < 1e-9) {
-            return Err(SimError::Calibration(format!(
-                "the rig file has no {rpm} rpm run; Table 2 needs 1, 10, 20 and 50 rpm"
-            )));
+            return Err(SimError::Value {
+                path: rig.path.clone(),
+                key: "speeds".into(),
+                message: format!(
+                    "no {rpm} rpm run; paper Table 2 needs 1, 10, 20 and 50 rpm: add them to `speeds`"
+                ),
+            });
         }
     }
     let base = rig.model.column_friction;

@@ -55,6 +55,9 @@ pub enum SimError {
         /// The named state values at the failure, in SI units.
         state: String,
     },
+    /// A command-line value is wrong (the message names the option).
+    #[error("{0}")]
+    Input(String),
     /// Calibration did not converge or could not start.
     #[error("calibration: {0}")]
     Calibration(String),

@@ -479,3 +479,92 @@ fn with_refuses_a_repeated_effect() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn input_errors_name_the_file_and_key_and_are_not_called_calibration() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let model = repo().join("sim/models/baseline.toml");
+    let text = std::fs::read_to_string(&c).unwrap();
+    let out = dir.path().join("out");
+    let run = |args: Vec<String>| {
+        let o = steer(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!o.status.success());
+        assert!(!out.exists());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let base = |cmd: &str, campaign: &Path| -> Vec<String> {
+        vec![
+            cmd.into(),
+            campaign.to_string_lossy().into_owned(),
+            "--model".into(),
+            model.to_string_lossy().into_owned(),
+            "--out".into(),
+            out.to_string_lossy().into_owned(),
+        ]
+    };
+    let with = |mut v: Vec<String>, effect: &str| {
+        v.extend(["--with".to_string(), effect.to_string()]);
+        v
+    };
+    // every item held out
+    let held = dir.path().join("held.toml");
+    std::fs::write(&held, format!("{text}held_out = true\n")).unwrap();
+    for args in [
+        with(base("fit", &held), "spring_asymmetry"),
+        base("diagnose", &held),
+    ] {
+        let err = run(args);
+        assert!(
+            err.contains("held.toml: key `held_out`") && err.contains("held out"),
+            "{err}"
+        );
+        assert!(!err.contains("calibration:"), "{err}");
+    }
+    // a misspelt effect is no calibration failure
+    let err = run(with(base("fit", &c), "spring_asymetry"));
+    assert!(err.contains("--with spring_asymetry"), "{err}");
+    assert!(!err.contains("calibration:"), "{err}");
+    // a misspelt noise channel gets the list of channels
+    let noise = dir.path().join("noise.toml");
+    std::fs::write(
+        &noise,
+        text.replacen(
+            "[[summary]]",
+            "[noise]\nsw_torq_Nm = \"0.01 N·m\"\n[[summary]]",
+            1,
+        ),
+    )
+    .unwrap();
+    let err = run(base("compare", &noise));
+    assert!(
+        err.contains("key `noise.sw_torq_Nm`")
+            && err.contains("not a channel name")
+            && err.contains("sw_torque_Nm, valve_angle_deg"),
+        "{err}"
+    );
+    // a rig file without a Table 2 speed names the file and `speeds`
+    let rig_text = std::fs::read_to_string(repo().join("sim/rig/table1.toml"))
+        .unwrap()
+        .replace(
+            "speeds = [\"1 rpm\", \"10 rpm\", \"20 rpm\", \"50 rpm\"]",
+            "speeds = [\"10 rpm\", \"20 rpm\", \"50 rpm\"]",
+        )
+        .replace(
+            "model = \"../models/baseline.toml\"",
+            &format!("model = {:?}", model.to_string_lossy()),
+        );
+    let rig = dir.path().join("no1rpm.toml");
+    std::fs::write(&rig, rig_text).unwrap();
+    let err = run(vec![
+        "calibrate".into(),
+        rig.to_string_lossy().into_owned(),
+        "--out".into(),
+        out.to_string_lossy().into_owned(),
+    ]);
+    assert!(
+        err.contains("no1rpm.toml: key `speeds`: no 1 rpm run"),
+        "{err}"
+    );
+    assert!(!err.contains("calibration:"), "{err}");
+}

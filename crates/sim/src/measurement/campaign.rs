@@ -395,7 +395,14 @@ impl Campaign {
         for (name, q) in raw.noise.iter().flatten() {
             let key = format!("noise.{name}");
             let ch = Channel::parse(name).map_err(|_| {
-                SimError::value(f, &key, "not a channel name (e.g. sw_torque_Nm, p_L_bar)")
+                SimError::value(
+                    f,
+                    &key,
+                    format!(
+                        "`{name}` is not a channel name; the channels are {}",
+                        crate::measurement::channel::known_columns().join(", ")
+                    ),
+                )
             })?;
             let v = match ch {
                 Channel::SwTorque => si_in(q, Kind::Torque, f, &key, 0.0, 100.0)?,

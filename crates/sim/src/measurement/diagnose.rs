@@ -761,9 +761,11 @@ pub fn diagnose(
     let campaign = &*crate::measurement::fit::tightened(campaign, opts.fit.solver_rtol);
     let mut evaluator = Evaluator::new(campaign, Some(false), opts.fit.max_points);
     if evaluator.is_empty() {
-        return Err(SimError::Calibration(
-            "every run is held out: nothing to diagnose".into(),
-        ));
+        return Err(SimError::Value {
+            path: campaign.path.clone(),
+            key: "held_out".into(),
+            message: "every run and summary table is held out: nothing to diagnose; set held_out = false (or drop the key) on at least one".into(),
+        });
     }
     let n = evaluator.len();
     let search_model = match opts.search_orbit {

@@ -207,7 +207,7 @@ pub fn with_effects(model: &Model, with: &[String]) -> Result<Model, SimError> {
     for name in with {
         m.effects
             .switch_on(name)
-            .map_err(|e| SimError::Calibration(format!("--with {name}: {e}")))?;
+            .map_err(|e| SimError::Input(format!("--with {name}: {e}")))?;
     }
     Ok(m)
 }
@@ -268,9 +268,11 @@ pub fn fit(
     let params = parameters::baseline_and_effects(&start);
     let evaluator = Evaluator::new(campaign, Some(false), opts.max_points);
     if evaluator.is_empty() {
-        return Err(SimError::Calibration(
-            "every run is held out: nothing to fit".into(),
-        ));
+        return Err(SimError::Value {
+            path: campaign.path.clone(),
+            key: "held_out".into(),
+            message: "every run and summary table is held out: nothing to fit; set held_out = false (or drop the key) on at least one".into(),
+        });
     }
     let family = Family {
         evaluator: &evaluator,
