@@ -213,10 +213,14 @@ pub fn write_run_outputs(
         let run = &campaign.runs[*r];
         let t = &run.data.time;
         let angle = run.data.get(Channel::SwAngle).unwrap();
-        let measured: Vec<(f64, f64)> = ks
-            .iter()
-            .map(|&k| (t[labels[k].sample], labels[k].measured))
-            .collect();
+        // a gap in the samples (masked cells) breaks every line there instead of bridging it
+        let gaps = gap_starts(t, ks.iter().map(|&k| labels[k].sample));
+        let broken = |points: Vec<(f64, f64)>| break_at(points, &gaps);
+        let measured = broken(
+            ks.iter()
+                .map(|&k| (t[labels[k].sample], labels[k].measured))
+                .collect(),
+        );
         let mut main = Chart::new(
             format!("{} {}", run.name, c),
             "time (s)",
@@ -248,19 +252,23 @@ pub fn write_run_outputs(
         for (name, sim) in series {
             main = main.line(
                 *name,
-                ks.iter().map(|&k| (t[labels[k].sample], sim[k])).collect(),
+                broken(ks.iter().map(|&k| (t[labels[k].sample], sim[k])).collect()),
             );
             res_t = res_t.line(
                 *name,
-                ks.iter()
-                    .map(|&k| (t[labels[k].sample], sim[k] - labels[k].measured))
-                    .collect(),
+                broken(
+                    ks.iter()
+                        .map(|&k| (t[labels[k].sample], sim[k] - labels[k].measured))
+                        .collect(),
+                ),
             );
             res_a = res_a.line(
                 *name,
-                ks.iter()
-                    .map(|&k| (angle[labels[k].sample], sim[k] - labels[k].measured))
-                    .collect(),
+                broken(
+                    ks.iter()
+                        .map(|&k| (angle[labels[k].sample], sim[k] - labels[k].measured))
+                        .collect(),
+                ),
             );
         }
         let file = format!("{}_{}.svg", run.name, c.column());
@@ -304,6 +312,38 @@ pub fn write_run_outputs(
     }
     remove_stale(&out.join("runs"), "csv", &csvs)?;
     remove_stale(&out.join("plots"), "svg", &plots)
+}
+
+/// Sample intervals beyond which a line is broken: longer than a few of the plotted points'
+/// own (median) intervals is a gap, not the sampling.
+const GAP_INTERVALS: f64 = 4.0;
+
+/// Positions in the plotted sequence `samples` (indices into `time`) before which the time
+/// step exceeds [`GAP_INTERVALS`] median steps of the sequence (the median of the plotted
+/// steps, as a fit plots every stride-th sample).
+fn gap_starts(time: &[f64], samples: impl Iterator<Item = usize>) -> Vec<usize> {
+    let t: Vec<f64> = samples.map(|k| time[k]).collect();
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return Vec::new();
+    }
+    dt.sort_by(f64::total_cmp);
+    let limit = GAP_INTERVALS * dt[dt.len() / 2];
+    (1..t.len()).filter(|&j| t[j] - t[j - 1] > limit).collect()
+}
+
+/// `points` with a non-finite point before each position of `gaps` (the plot library splits a
+/// line there).
+fn break_at(points: Vec<(f64, f64)>, gaps: &[usize]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len() + gaps.len());
+    let mut next = gaps.iter().peekable();
+    for (j, p) in points.into_iter().enumerate() {
+        if next.next_if(|&&g| g == j).is_some() {
+            out.push((f64::NAN, f64::NAN));
+        }
+        out.push(p);
+    }
+    out
 }
 
 /// Remove the files of `folder` ending in `.ext` that are not in `written`: a reused --out
@@ -362,4 +402,24 @@ pub fn summary_csv(labels: &[Label], series: &[(&str, &[f64])], names: &[String]
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gap_of_masked_samples_breaks_the_line() {
+        // 10 ms sampling, samples 60..140 (0.6–1.4 s) masked
+        let time: Vec<f64> = (0..200).map(|k| k as f64 * 0.01).collect();
+        let kept: Vec<usize> = (0..200).filter(|k| !(60..140).contains(k)).collect();
+        let gaps = gap_starts(&time, kept.iter().copied());
+        assert_eq!(gaps, vec![60]);
+        let points: Vec<(f64, f64)> = kept.iter().map(|&k| (time[k], 1.0)).collect();
+        let broken = break_at(points, &gaps);
+        assert_eq!(broken.len(), kept.len() + 1);
+        assert!(broken[60].0.is_nan() && broken[59].0 < 0.6 && broken[61].0 > 1.39);
+        // every 5th sample (a fit's stride) is sampling, not a gap
+        assert!(gap_starts(&time, (0..200).step_by(5)).is_empty());
+    }
 }
