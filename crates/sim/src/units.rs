@@ -358,11 +358,13 @@ pub fn si_in(
             file,
             key,
             format!(
-                "{} is out of bounds [{lo:e}, {hi:e}] (SI units, {}){}",
+                "{} is out of bounds [{}, {}] (SI units, {}){}",
                 match q {
                     Quantity::Text(t) => t.clone(),
                     Quantity::Number(x) => x.to_string(),
                 },
+                readable(lo),
+                readable(hi),
                 kind.name(),
                 written.unwrap_or_default()
             ),

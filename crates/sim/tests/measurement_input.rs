@@ -451,3 +451,39 @@ fn other_separators_trailing_commas_and_whitespace_lines() {
     let e = err("time_s,,sw_angle_deg\n0,0,0\n", Missing::Error);
     assert!(e.contains("column 2: the column has no name"), "{e}");
 }
+
+#[test]
+fn numbers_in_messages_are_written_as_people_write_them() {
+    use hydrosteer_sim::units::{Kind, Quantity, si_in};
+    let e = si_in(
+        &Quantity::Text("-5 rpm".into()),
+        Kind::AngularSpeed,
+        Path::new("c.toml"),
+        "run[0].engine_speed",
+        0.0,
+        4000.0 * std::f64::consts::TAU / 60.0,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("out of bounds [0, 418.879]"), "{e}");
+    // a summary speed of 1000 rpm is 1000 rpm in the message, not 999.9999999999999
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("t.csv"),
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1000,100,1.3,1.2\n",
+    )
+    .unwrap();
+    let c = dir.path().join("c.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "rig = {:?}\n[[summary]]\ntable = \"t.csv\"\n",
+            common::repo()
+                .join("sim/campaigns/short_rig.toml")
+                .to_string_lossy()
+        ),
+    )
+    .unwrap();
+    let e = Campaign::load(&c).unwrap_err().to_string();
+    assert!(e.contains("speed_rpm 1000 is outside"), "{e}");
+}

@@ -207,17 +207,23 @@ pub fn run(args: Args) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     for p in &f.parameters {
         let value = p.value / p.free.factor;
+        // a unitless parameter (a ratio) has no unit and no space before it
+        let unit = if p.free.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", p.free.unit)
+        };
         // NaN σ: on a bound (the curvature there says nothing of the spread) or a singular J
         let spread = if p.at_bound {
             " (on a bound: no uncertainty)".to_string()
         } else if p.sigma.is_finite() {
-            format!(" ± {:.2e} {}", p.sigma / p.free.factor, p.free.unit)
+            format!(" ± {:.2e}{unit}", p.sigma / p.free.factor)
         } else {
             " (uncertainty not determined: the data do not separate this parameter from the \
              others)"
                 .to_string()
         };
-        note!("steer: {} = {value:.5} {}{spread}", p.free.key, p.free.unit);
+        note!("steer: {} = {value:.5}{unit}{spread}", p.free.key);
     }
     for (b, a) in before.iter().zip(&after).filter(|(b, _)| b.group == "all") {
         note!(

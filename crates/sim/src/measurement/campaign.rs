@@ -264,7 +264,7 @@ fn temperature(q: &Quantity, f: &Path, key: &str) -> Result<f64, SimError> {
         return Err(SimError::value(
             f,
             key,
-            format!("{c} °C is outside [-40, 150] °C"),
+            format!("{} °C is outside [-40, 150] °C", crate::units::readable(c)),
         ));
     }
     Ok(c)
@@ -279,13 +279,13 @@ fn check_rows_on_rig(table: &SummaryTable, rig: &Rig) -> Result<(), SimError> {
         message: format!("line {line}: {message}"),
     };
     for r in &table.rows {
-        let rpm = r.speed * 60.0 / std::f64::consts::TAU;
+        let rpm = crate::units::rpm(r.speed);
         if !(RELIEF_RANGE.0..=RELIEF_RANGE.1).contains(&r.relief) {
             return Err(err(
                 r.line,
                 format!(
                     "relief_bar {} is outside the rig's {}–{} bar",
-                    r.relief / 1e5,
+                    crate::units::readable(r.relief / 1e5),
                     RELIEF_RANGE.0 / 1e5,
                     RELIEF_RANGE.1 / 1e5
                 ),
