@@ -393,3 +393,97 @@ fn a_solver_failure_names_the_run_and_the_trial() {
         );
     }
 }
+
+#[test]
+fn a_summary_table_whose_every_torque_is_masked_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("all_masked.csv");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,,\n20,100,NaN,\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Mask)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("all_masked.csv") && e.contains("no torque is left to compare"),
+        "{e}"
+    );
+    // one torque left is enough
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,,\n20,100,NaN,1.2\n",
+    )
+    .unwrap();
+    assert_eq!(
+        summary_table::read(&p, Missing::Mask).unwrap().masked.len(),
+        3
+    );
+}
+
+#[test]
+fn other_separators_trailing_commas_and_whitespace_lines() {
+    for (sep, what) in [(";", "a semicolon"), ("\t", "a tab")] {
+        let csv = format!("time_s{sep}sw_angle_deg{sep}sw_torque_Nm\n0{sep}0{sep}0.1\n");
+        let e = err(&csv, Missing::Error);
+        assert!(
+            e.contains("runs/a.csv")
+                && e.contains(&format!("separated by {what}"))
+                && e.contains("the separator must be a comma"),
+            "{e}"
+        );
+    }
+    // a spreadsheet export's trailing comma on every line, and lines of only blanks
+    let csv =
+        "time_s,sw_angle_deg,sw_torque_Nm,\n0,0,0.1,\n  \t\n0.01,0.1,0.2,\n \n0.02,0.2,0.3,\n";
+    let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Error).unwrap();
+    assert_eq!(ts.time.len(), 3);
+    assert_eq!(ts.outputs(), vec![Channel::SwTorque]);
+    // but a value under the empty header cell is named
+    let csv = "time_s,sw_angle_deg,sw_torque_Nm,\n0,0,0.1,\n0.01,0.1,0.2,7\n0.02,0.2,0.3,\n";
+    let e = err(csv, Missing::Error);
+    assert!(
+        e.contains("line 3, column 4") && e.contains("empty header cell"),
+        "{e}"
+    );
+    // an empty header cell elsewhere has no name
+    let e = err("time_s,,sw_angle_deg\n0,0,0\n", Missing::Error);
+    assert!(e.contains("column 2: the column has no name"), "{e}");
+}
+
+#[test]
+fn numbers_in_messages_are_written_as_people_write_them() {
+    use hydrosteer_sim::units::{Kind, Quantity, si_in};
+    let e = si_in(
+        &Quantity::Text("-5 rpm".into()),
+        Kind::AngularSpeed,
+        Path::new("c.toml"),
+        "run[0].engine_speed",
+        0.0,
+        4000.0 * std::f64::consts::TAU / 60.0,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("out of bounds [0, 418.879]"), "{e}");
+    // a summary speed of 1000 rpm is 1000 rpm in the message, not 999.9999999999999
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("t.csv"),
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1000,100,1.3,1.2\n",
+    )
+    .unwrap();
+    let c = dir.path().join("c.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "rig = {:?}\n[[summary]]\ntable = \"t.csv\"\n",
+            common::repo()
+                .join("sim/campaigns/short_rig.toml")
+                .to_string_lossy()
+        ),
+    )
+    .unwrap();
+    let e = Campaign::load(&c).unwrap_err().to_string();
+    assert!(e.contains("speed_rpm 1000 is outside"), "{e}");
+}

@@ -208,14 +208,19 @@ pub fn write_run_outputs(
         }
     }
     let mut per_run: BTreeMap<usize, String> = BTreeMap::new();
+    let mut plots = std::collections::BTreeSet::new();
     for ((r, c), ks) in &groups {
         let run = &campaign.runs[*r];
         let t = &run.data.time;
         let angle = run.data.get(Channel::SwAngle).unwrap();
-        let measured: Vec<(f64, f64)> = ks
-            .iter()
-            .map(|&k| (t[labels[k].sample], labels[k].measured))
-            .collect();
+        // a gap in the samples (masked cells) breaks every line there instead of bridging it
+        let gaps = gap_starts(t, ks.iter().map(|&k| labels[k].sample));
+        let broken = |points: Vec<(f64, f64)>| break_at(points, &gaps);
+        let measured = broken(
+            ks.iter()
+                .map(|&k| (t[labels[k].sample], labels[k].measured))
+                .collect(),
+        );
         let mut main = Chart::new(
             format!("{} {}", run.name, c),
             "time (s)",
@@ -247,24 +252,29 @@ pub fn write_run_outputs(
         for (name, sim) in series {
             main = main.line(
                 *name,
-                ks.iter().map(|&k| (t[labels[k].sample], sim[k])).collect(),
+                broken(ks.iter().map(|&k| (t[labels[k].sample], sim[k])).collect()),
             );
             res_t = res_t.line(
                 *name,
-                ks.iter()
-                    .map(|&k| (t[labels[k].sample], sim[k] - labels[k].measured))
-                    .collect(),
+                broken(
+                    ks.iter()
+                        .map(|&k| (t[labels[k].sample], sim[k] - labels[k].measured))
+                        .collect(),
+                ),
             );
             res_a = res_a.line(
                 *name,
-                ks.iter()
-                    .map(|&k| (angle[labels[k].sample], sim[k] - labels[k].measured))
-                    .collect(),
+                broken(
+                    ks.iter()
+                        .map(|&k| (angle[labels[k].sample], sim[k] - labels[k].measured))
+                        .collect(),
+                ),
             );
         }
         let file = format!("{}_{}.svg", run.name, c.column());
-        write_panels(&out.join("plots").join(file), &[main, res_t, res_a], 1)
+        write_panels(&out.join("plots").join(&file), &[main, res_t, res_a], 1)
             .map_err(|e| e.to_string())?;
+        plots.insert(file);
         let csv = per_run.entry(*r).or_default();
         for &k in ks {
             let l = &labels[k];
@@ -283,6 +293,10 @@ pub fn write_run_outputs(
             csv.push('\n');
         }
     }
+    let csvs: std::collections::BTreeSet<String> = per_run
+        .keys()
+        .map(|&r| format!("{}.csv", campaign.runs[r].name))
+        .collect();
     for (r, body) in per_run {
         let mut head = String::from("time_s,sw_angle_deg,channel,direction,phase,measured");
         for (name, _) in series {
@@ -295,6 +309,66 @@ pub fn write_run_outputs(
             &(head + &body),
         )
         .map_err(|e| e.to_string())?;
+    }
+    remove_stale(&out.join("runs"), "csv", &csvs)?;
+    remove_stale(&out.join("plots"), "svg", &plots)
+}
+
+/// Sample intervals beyond which a line is broken: longer than a few of the plotted points'
+/// own (median) intervals is a gap, not the sampling.
+const GAP_INTERVALS: f64 = 4.0;
+
+/// Positions in the plotted sequence `samples` (indices into `time`) before which the time
+/// step exceeds [`GAP_INTERVALS`] median steps of the sequence (the median of the plotted
+/// steps, as a fit plots every stride-th sample).
+fn gap_starts(time: &[f64], samples: impl Iterator<Item = usize>) -> Vec<usize> {
+    let t: Vec<f64> = samples.map(|k| time[k]).collect();
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return Vec::new();
+    }
+    dt.sort_by(f64::total_cmp);
+    let limit = GAP_INTERVALS * dt[dt.len() / 2];
+    (1..t.len()).filter(|&j| t[j] - t[j - 1] > limit).collect()
+}
+
+/// `points` with a non-finite point before each position of `gaps` (the plot library splits a
+/// line there).
+fn break_at(points: Vec<(f64, f64)>, gaps: &[usize]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len() + gaps.len());
+    let mut next = gaps.iter().peekable();
+    for (j, p) in points.into_iter().enumerate() {
+        if next.next_if(|&&g| g == j).is_some() {
+            out.push((f64::NAN, f64::NAN));
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// Remove the files of `folder` ending in `.ext` that are not in `written`: a reused --out
+/// must not keep an earlier campaign's runs and plots beside the new report. Only that one
+/// kind of file in that one folder is touched; a missing folder has nothing stale.
+fn remove_stale(
+    folder: &Path,
+    ext: &str,
+    written: &std::collections::BTreeSet<String>,
+) -> Result<(), String> {
+    let entries = match std::fs::read_dir(folder) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(format!("{}: {e}", folder.display())),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| format!("{}: {e}", folder.display()))?;
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let is_kind = path.extension().is_some_and(|x| x == ext)
+            && entry.file_type().is_ok_and(|t| t.is_file());
+        if is_kind && !written.contains(&name) {
+            std::fs::remove_file(&path)
+                .map_err(|e| format!("{}: cannot remove the stale file: {e}", path.display()))?;
+        }
     }
     Ok(())
 }
@@ -328,4 +402,24 @@ pub fn summary_csv(labels: &[Label], series: &[(&str, &[f64])], names: &[String]
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gap_of_masked_samples_breaks_the_line() {
+        // 10 ms sampling, samples 60..140 (0.6–1.4 s) masked
+        let time: Vec<f64> = (0..200).map(|k| k as f64 * 0.01).collect();
+        let kept: Vec<usize> = (0..200).filter(|k| !(60..140).contains(k)).collect();
+        let gaps = gap_starts(&time, kept.iter().copied());
+        assert_eq!(gaps, vec![60]);
+        let points: Vec<(f64, f64)> = kept.iter().map(|&k| (time[k], 1.0)).collect();
+        let broken = break_at(points, &gaps);
+        assert_eq!(broken.len(), kept.len() + 1);
+        assert!(broken[60].0.is_nan() && broken[59].0 < 0.6 && broken[61].0 > 1.39);
+        // every 5th sample (a fit's stride) is sampling, not a gap
+        assert!(gap_starts(&time, (0..200).step_by(5)).is_empty());
+    }
 }

@@ -334,3 +334,237 @@ fn compare_on_the_shipped_road_campaign_finds_the_direction_dependent_torque() {
     assert_eq!(summary["measurement"]["warnings"], serde_json::json!([]));
     assert!(!err.contains("warning"), "{err}");
 }
+
+/// `steer compare CAMPAIGN --model baseline --out OUT`.
+fn compare_baseline(campaign: &Path, out: &Path) -> std::process::Output {
+    steer(&[
+        "compare",
+        campaign.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn a_pressure_error_is_read_as_a_magnitude_and_no_split_rests_on_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = compare_baseline(
+        &repo().join("sim/campaigns/synthetic/campaign.toml"),
+        &dir.path().join("syn"),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // clockwise the model's p_R is above the measured one (133.5 vs 129.7 bar): too large, not
+    // too small, and anticlockwise the bias is within the noise: no split is claimed
+    assert!(
+        !err.contains("p_R_bar: the error depends on direction"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "p_R_bar: the error is larger clockwise: the model's magnitude is too large by"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("anticlockwise it is within the noise"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_reused_out_keeps_no_earlier_runs_or_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("x");
+    // an earlier campaign's report, and files of other kinds that must stay
+    for f in ["runs", "plots"] {
+        std::fs::create_dir_all(out.join(f)).unwrap();
+    }
+    for f in [
+        "runs/r50bar_10rpm.csv",
+        "plots/r50bar_10rpm_sw_torque_Nm.svg",
+        "plots/notes.txt",
+        "runs/keep.svg",
+        "mine.csv",
+    ] {
+        std::fs::write(out.join(f), "old").unwrap();
+    }
+    let o = compare_baseline(&c, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("runs/r50bar_10rpm.csv").exists());
+    assert!(!out.join("plots/r50bar_10rpm_sw_torque_Nm.svg").exists());
+    for f in ["plots/notes.txt", "runs/keep.svg", "mine.csv", "errors.csv"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn calibrate_refuses_a_travel_other_than_one_revolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("sim/rig/table1.toml")).unwrap();
+    let model = repo().join("sim/models/baseline.toml");
+    let text = text
+        .replace("travel = \"360 deg\"", "travel = \"90 deg\"")
+        .replace(
+            "model = \"../models/baseline.toml\"",
+            &format!("model = {:?}", model.to_string_lossy()),
+        );
+    let rig = dir.path().join("quarter.toml");
+    std::fs::write(&rig, text).unwrap();
+    let out = dir.path().join("cal");
+    let o = steer(&[
+        "calibrate",
+        rig.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("quarter.toml: key `travel`: 90 deg") && err.contains("one revolution"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn search_orbit_help_and_error_list_the_same_values_and_one_default() {
+    let help = steer(&["diagnose", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let o = steer(&[
+        "diagnose",
+        c.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        dir.path().join("d").to_str().unwrap(),
+        "--search-orbit",
+        "foo",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    let values = "[possible values: mean-value, chambers, as-model]";
+    assert!(err.contains("'foo'") && err.contains(values), "{err}");
+    assert!(!err.contains("default"), "{err}");
+    assert!(help.contains("[default: mean-value]"), "{help}");
+    assert!(help.contains(values), "{help}");
+    assert!(!dir.path().join("d").exists());
+}
+
+#[test]
+fn with_refuses_a_repeated_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let out = dir.path().join("out");
+    let o = steer(&[
+        "fit",
+        c.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--with",
+        "spring_asymmetry,spring_asymmetry",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("effect `spring_asymmetry` is named twice"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn input_errors_name_the_file_and_key_and_are_not_called_calibration() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let model = repo().join("sim/models/baseline.toml");
+    let text = std::fs::read_to_string(&c).unwrap();
+    let out = dir.path().join("out");
+    let run = |args: Vec<String>| {
+        let o = steer(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!o.status.success());
+        assert!(!out.exists());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let base = |cmd: &str, campaign: &Path| -> Vec<String> {
+        vec![
+            cmd.into(),
+            campaign.to_string_lossy().into_owned(),
+            "--model".into(),
+            model.to_string_lossy().into_owned(),
+            "--out".into(),
+            out.to_string_lossy().into_owned(),
+        ]
+    };
+    let with = |mut v: Vec<String>, effect: &str| {
+        v.extend(["--with".to_string(), effect.to_string()]);
+        v
+    };
+    // every item held out
+    let held = dir.path().join("held.toml");
+    std::fs::write(&held, format!("{text}held_out = true\n")).unwrap();
+    for args in [
+        with(base("fit", &held), "spring_asymmetry"),
+        base("diagnose", &held),
+    ] {
+        let err = run(args);
+        assert!(
+            err.contains("held.toml: key `held_out`") && err.contains("held out"),
+            "{err}"
+        );
+        assert!(!err.contains("calibration:"), "{err}");
+    }
+    // a misspelt effect is no calibration failure
+    let err = run(with(base("fit", &c), "spring_asymetry"));
+    assert!(err.contains("--with spring_asymetry"), "{err}");
+    assert!(!err.contains("calibration:"), "{err}");
+    // a misspelt noise channel gets the list of channels
+    let noise = dir.path().join("noise.toml");
+    std::fs::write(
+        &noise,
+        text.replacen(
+            "[[summary]]",
+            "[noise]\nsw_torq_Nm = \"0.01 N·m\"\n[[summary]]",
+            1,
+        ),
+    )
+    .unwrap();
+    let err = run(base("compare", &noise));
+    assert!(
+        err.contains("key `noise.sw_torq_Nm`")
+            && err.contains("not a channel name")
+            && err.contains("sw_torque_Nm, valve_angle_deg"),
+        "{err}"
+    );
+    // a rig file without a Table 2 speed names the file and `speeds`
+    let rig_text = std::fs::read_to_string(repo().join("sim/rig/table1.toml"))
+        .unwrap()
+        .replace(
+            "speeds = [\"1 rpm\", \"10 rpm\", \"20 rpm\", \"50 rpm\"]",
+            "speeds = [\"10 rpm\", \"20 rpm\", \"50 rpm\"]",
+        )
+        .replace(
+            "model = \"../models/baseline.toml\"",
+            &format!("model = {:?}", model.to_string_lossy()),
+        );
+    let rig = dir.path().join("no1rpm.toml");
+    std::fs::write(&rig, rig_text).unwrap();
+    let err = run(vec![
+        "calibrate".into(),
+        rig.to_string_lossy().into_owned(),
+        "--out".into(),
+        out.to_string_lossy().into_owned(),
+    ]);
+    assert!(
+        err.contains("no1rpm.toml: key `speeds`: no 1 rpm run"),
+        "{err}"
+    );
+    assert!(!err.contains("calibration:"), "{err}");
+}

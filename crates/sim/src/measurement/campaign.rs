@@ -264,7 +264,7 @@ fn temperature(q: &Quantity, f: &Path, key: &str) -> Result<f64, SimError> {
         return Err(SimError::value(
             f,
             key,
-            format!("{c} °C is outside [-40, 150] °C"),
+            format!("{} °C is outside [-40, 150] °C", crate::units::readable(c)),
         ));
     }
     Ok(c)
@@ -279,13 +279,13 @@ fn check_rows_on_rig(table: &SummaryTable, rig: &Rig) -> Result<(), SimError> {
         message: format!("line {line}: {message}"),
     };
     for r in &table.rows {
-        let rpm = r.speed * 60.0 / std::f64::consts::TAU;
+        let rpm = crate::units::rpm(r.speed);
         if !(RELIEF_RANGE.0..=RELIEF_RANGE.1).contains(&r.relief) {
             return Err(err(
                 r.line,
                 format!(
                     "relief_bar {} is outside the rig's {}–{} bar",
-                    r.relief / 1e5,
+                    crate::units::readable(r.relief / 1e5),
                     RELIEF_RANGE.0 / 1e5,
                     RELIEF_RANGE.1 / 1e5
                 ),
@@ -395,7 +395,14 @@ impl Campaign {
         for (name, q) in raw.noise.iter().flatten() {
             let key = format!("noise.{name}");
             let ch = Channel::parse(name).map_err(|_| {
-                SimError::value(f, &key, "not a channel name (e.g. sw_torque_Nm, p_L_bar)")
+                SimError::value(
+                    f,
+                    &key,
+                    format!(
+                        "`{name}` is not a channel name; the channels are {}",
+                        crate::measurement::channel::known_columns().join(", ")
+                    ),
+                )
             })?;
             let v = match ch {
                 Channel::SwTorque => si_in(q, Kind::Torque, f, &key, 0.0, 100.0)?,
