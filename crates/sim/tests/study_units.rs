@@ -221,6 +221,45 @@ values = [0.5, 2.0]
 }
 
 #[test]
+fn variants_with_the_same_inputs_run_once_even_at_the_same_time() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_inputs(dir.path());
+    // the first value is the base's own: the baseline and that variant have one key
+    let p = write_sweep(
+        dir.path(),
+        r#"
+[[parameter]]
+name = "coulomb"
+keys = ["model.column.friction.coulomb"]
+values = ["0.08844 N·m", "0.1 N·m"]
+"#,
+    );
+    let s = SweepFile::load(&p).unwrap();
+    let base = Base::load(&s.tractor, &s.manoeuvre, None).unwrap();
+    let variants = s.variants();
+    assert_eq!(variants.len(), 3);
+    let cache = dir.path().join("cache");
+    let sim = FakeSim::new();
+    // the two equal variants alone, on two threads, each run slow enough to overlap
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let slow = |d: &Path| {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        sim.run(d)
+    };
+    let r = pool.install(|| run_variants(&base, &variants[..2], &cache, &slow, &|_, _| {}));
+    let r: Vec<Outcome> = r.into_iter().map(Result::unwrap).collect();
+    assert_eq!(r[0].record.key, r[1].record.key);
+    assert_eq!(sim.calls(), 1);
+    assert_eq!(r.iter().filter(|o| o.cached).count(), 1);
+    assert_eq!(r[0].record.series, r[1].record.series);
+    // named after each variant, not after the one that ran
+    assert_ne!(r[0].record.id, r[1].record.id);
+}
+
+#[test]
 fn sharded_and_merged_equals_unsharded() {
     let dir = tempfile::tempdir().unwrap();
     copy_inputs(dir.path());

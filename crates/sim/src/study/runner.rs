@@ -6,9 +6,12 @@
 //! written there, the simulator is called on that folder, and the record is written beside
 //! them. A record that does not pass its own check ([`RunRecord::read`]: a cut or edited
 //! `loop.csv`, a changed key) is a miss, said on stderr, and the variant runs again. A failing
-//! variant does not stop the others.
+//! variant does not stop the others. Two variants with the same key in one process (a value
+//! that equals the base, the baselines of several sweeps in one pool) do not run at once: the
+//! second waits for the first and takes its record.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Condvar, Mutex, MutexGuard};
 
 use rayon::prelude::*;
 
@@ -41,6 +44,38 @@ pub struct Outcome {
     pub dir: PathBuf,
 }
 
+/// Run folders being run in this process, and the signal that one has finished.
+static RUNNING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static FINISHED: Condvar = Condvar::new();
+
+/// The right to run into one cache folder, given up (and waiters woken) when dropped, also
+/// when the run fails or panics.
+struct Claim(PathBuf);
+
+fn running() -> MutexGuard<'static, Vec<PathBuf>> {
+    // a panic while the list was held leaves it whole (push and retain only)
+    RUNNING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Claim {
+    /// Wait until no other thread runs into `dir`, then claim it.
+    fn take(dir: &Path) -> Claim {
+        let mut list = running();
+        while list.iter().any(|d| d == dir) {
+            list = FINISHED.wait(list).unwrap_or_else(|e| e.into_inner());
+        }
+        list.push(dir.to_path_buf());
+        Claim(dir.to_path_buf())
+    }
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        running().retain(|d| d != &self.0);
+        FINISHED.notify_all();
+    }
+}
+
 /// Run one variant through the cache.
 pub fn run_one(
     base: &Base,
@@ -50,6 +85,9 @@ pub fn run_one(
 ) -> Result<Outcome, SimError> {
     let m = base.materialise(&variant.changes, cache)?;
     let dir = cache.join("runs").join(&m.key);
+    // the same inputs run by another thread: wait for its record instead of a second run
+    // writing into the same folder
+    let _claim = Claim::take(&dir);
     let named = |mut r: RunRecord| {
         r.id = variant.id.clone();
         r.name = variant.name.clone();
