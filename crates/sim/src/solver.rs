@@ -6,8 +6,11 @@ use std::cell::{Cell, RefCell};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use diffsol::{
-    Bdf, NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector,
+    Bdf, LaError, LaLinearOp, Matrix, MatrixCommon, NalgebraContext, NalgebraMat, NalgebraVec,
+    OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector,
 };
+use diffsol_la::LinearSolver as LaLinearSolver;
+use nalgebra::DMatrix;
 
 use crate::error::SimError;
 
@@ -214,7 +217,7 @@ fn integrate_counted<P: OdeProblem>(
         problem.to_physical(time, y, &mut x);
         fail(time, reason, &x)
     };
-    let mut solver: Bdf<'_, _, NalgebraLU<f64>> =
+    let mut solver: Bdf<'_, _, ZeroSkippingLu> =
         ode.bdf().map_err(|e| fail(0.0, e.to_string(), x0))?;
     let mut out = Vec::with_capacity(samples.len());
     let mut next = 0;
@@ -297,4 +300,201 @@ fn integrate_counted<P: OdeProblem>(
         });
     }
     Ok((out, stats))
+}
+
+/// Dense LU with partial pivoting that leaves out the column updates a zero makes no-ops.
+///
+/// The arithmetic of diffsol's own dense LU (nalgebra's elimination steps: the same pivots,
+/// multipliers by the reciprocal of the pivot, each update `(−u)·l + y`, the same triangular
+/// solves), except that a column whose entry u in the pivot row is zero is not updated:
+/// `(−0)·l + y` is `y`. The factors are the same to the bit (signed zeros aside; an infinite
+/// multiplier, which would make the dense factors NaN, does not spread), so no simulation
+/// changes, and the work falls with the zeros of the Newton matrix I − cJ. (Skipping the
+/// zeros of the pivot column l as well, through a list of its nonzero rows, was slower: the
+/// contiguous update vectorises, and fill-in leaves l mostly nonzero.) On the tractor (51 states) 87 % of J is zero: the 17 balance states feed no
+/// derivative, so their columns are unit columns, and each chamber couples to a few nodes.
+/// Why not a sparse LU (faer's, through diffsol): it needs the sparsity pattern up front, and
+/// the pattern at the first state misses entries that appear later (231 nonzeros at t = 0,
+/// 356 a second later, on the sine).
+#[derive(Default)]
+struct ZeroSkippingLu {
+    /// The Newton matrix as diffsol writes it, factored in place.
+    matrix: Option<NalgebraMat<f64>>,
+    /// Row swaps of the factorisation, in order.
+    swaps: Vec<(usize, usize)>,
+}
+
+impl ZeroSkippingLu {
+    /// Factor `a` in place (L below the diagonal with a unit diagonal, U on and above it).
+    ///
+    /// nalgebra's step for pivot i is, for every column k > i, `a[i+1.., k] += (−a[i, k]) ·
+    /// l` with l the scaled pivot column, each element `(−u)·l_r + y`; here the same, for the
+    /// columns with u ≠ 0 only.
+    fn factor(a: &mut DMatrix<f64>, swaps: &mut Vec<(usize, usize)>) {
+        swaps.clear();
+        let n = a.nrows();
+        for i in 0..n {
+            let p = a.view_range(i.., i).icamax() + i;
+            let diag = a[(p, i)];
+            if diag == 0.0 {
+                // as nalgebra: the solve reports the singular matrix
+                continue;
+            }
+            if p != i {
+                swaps.push((i, p));
+                a.swap_rows(i, p);
+            }
+            let inv_diag = 1.0 / diag;
+            let (factored, rest) = a.as_mut_slice().split_at_mut((i + 1) * n);
+            let pivot_col = &mut factored[i * n + i + 1..];
+            for l in pivot_col.iter_mut() {
+                *l *= inv_diag;
+            }
+            for col in rest.chunks_exact_mut(n) {
+                let u = col[i];
+                if u != 0.0 {
+                    for (y, l) in col[i + 1..].iter_mut().zip(pivot_col.iter()) {
+                        *y += -u * l;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Solve `M·x = b` in place (`x` holds `b` on entry): nalgebra's column-oriented
+    /// triangular solves, element for element (`b[i] / 1` is `b[i]`), a column skipped where
+    /// its factor `b[i]` is zero.
+    fn solve(a: &DMatrix<f64>, swaps: &[(usize, usize)], x: &mut [f64]) -> Result<(), LaError> {
+        let n = x.len();
+        for &(i, p) in swaps {
+            x.swap(i, p);
+        }
+        let lu = a.as_slice();
+        for i in 0..n {
+            let coeff = x[i];
+            if coeff != 0.0 {
+                let l = &lu[i * n + i + 1..(i + 1) * n];
+                for (y, l) in x[i + 1..].iter_mut().zip(l) {
+                    *y += -coeff * l;
+                }
+            }
+        }
+        for i in (0..n).rev() {
+            let diag = lu[i * n + i];
+            if diag == 0.0 {
+                return Err(LaError::Other("singular Newton matrix".into()));
+            }
+            let coeff = x[i] / diag;
+            x[i] = coeff;
+            if coeff != 0.0 {
+                let u = &lu[i * n..i * n + i];
+                for (y, u) in x[..i].iter_mut().zip(u) {
+                    *y += -coeff * u;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl LaLinearSolver<NalgebraMat<f64>> for ZeroSkippingLu {
+    fn set_sparsity<
+        C: LaLinearOp<T = f64, V = NalgebraVec<f64>, M = NalgebraMat<f64>, C = NalgebraContext>,
+    >(
+        &mut self,
+        op: &C,
+    ) {
+        self.matrix = Some(NalgebraMat::new_from_sparsity(
+            op.nrows(),
+            op.ncols(),
+            op.sparsity(),
+            *op.context(),
+        ));
+    }
+
+    fn set_linearisation<
+        C: LaLinearOp<T = f64, V = NalgebraVec<f64>, M = NalgebraMat<f64>, C = NalgebraContext>,
+    >(
+        &mut self,
+        op: &C,
+    ) {
+        let matrix = self
+            .matrix
+            .as_mut()
+            .expect("set_sparsity before set_linearisation");
+        op.matrix_inplace(matrix);
+        Self::factor(matrix.inner_mut(), &mut self.swaps);
+    }
+
+    fn solve_in_place(&self, b: &mut NalgebraVec<f64>) -> Result<(), LaError> {
+        let Some(matrix) = self.matrix.as_ref() else {
+            return Err(LaError::Other("LU solve before a factorisation".into()));
+        };
+        Self::solve(matrix.inner(), &self.swaps, b.batch_as_mut_slice(0))
+    }
+
+    fn solve_transpose_in_place(&self, _b: &mut NalgebraVec<f64>) -> Result<(), LaError> {
+        // only adjoint sensitivities need it, and this crate uses none
+        Err(LaError::Other(
+            "transposed solve not provided (no adjoint sensitivities)".into(),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sparse 6 × 6 matrix whose elimination swaps rows, with two trailing unit columns.
+    fn sparse_matrix() -> DMatrix<f64> {
+        DMatrix::from_row_slice(
+            6,
+            6,
+            &[
+                0.5, 0.0, 2.0, 0.0, 0.0, 0.0, //
+                3.0, 1.0, 0.0, 0.0, 0.0, 0.0, //
+                0.0, 4.0, 1.0, 0.5, 0.0, 0.0, //
+                1.0, 0.0, 0.0, 2.0, 0.0, 0.0, //
+                0.7, 0.0, 0.3, 0.0, 1.0, 0.0, //
+                0.0, -2.0, 0.0, 0.1, 0.0, 1.0,
+            ],
+        )
+    }
+
+    #[test]
+    fn the_lu_is_nalgebras_to_the_bit_and_solves() {
+        let m = sparse_matrix();
+        let mut a = m.clone();
+        let mut swaps = Vec::new();
+        ZeroSkippingLu::factor(&mut a, &mut swaps);
+        assert!(!swaps.is_empty(), "the test matrix must need pivoting");
+        // nalgebra's LU of the same matrix: the same packed factors and the same solution
+        let lu = m.clone().lu();
+        let (l, u) = (lu.l(), lu.u());
+        for i in 0..6 {
+            for j in 0..6 {
+                let want = if i > j { l[(i, j)] } else { u[(i, j)] };
+                assert_eq!(a[(i, j)].to_bits(), want.to_bits(), "({i}, {j})");
+            }
+        }
+        let b: Vec<f64> = (0..6).map(|i| 1.0 + 0.25 * i as f64).collect();
+        let mut x = b.clone();
+        ZeroSkippingLu::solve(&a, &swaps, &mut x).unwrap();
+        let want = lu.solve(&nalgebra::DVector::from_vec(b.clone())).unwrap();
+        for i in 0..6 {
+            assert_eq!(x[i].to_bits(), want[i].to_bits(), "x[{i}]");
+        }
+        let r = &m * nalgebra::DVector::from_vec(x) - nalgebra::DVector::from_vec(b);
+        assert!(r.amax() < 1e-14, "residual {}", r.amax());
+    }
+
+    #[test]
+    fn a_singular_matrix_is_an_error_not_a_panic() {
+        let mut a = sparse_matrix();
+        a.column_mut(2).fill(0.0);
+        let mut swaps = Vec::new();
+        ZeroSkippingLu::factor(&mut a, &mut swaps);
+        let mut x = vec![1.0; 6];
+        assert!(ZeroSkippingLu::solve(&a, &swaps, &mut x).is_err());
+    }
 }
