@@ -309,10 +309,11 @@ fn integrate_counted<P: OdeProblem>(
 /// solves), except that a column whose entry u in the pivot row is zero is not updated:
 /// `(−0)·l + y` is `y`. The factors are the same to the bit (signed zeros aside; an infinite
 /// multiplier, which would make the dense factors NaN, does not spread), so no simulation
-/// changes, and the work falls with the zeros of the Newton matrix I − cJ. (Skipping the
-/// zeros of the pivot column l as well, through a list of its nonzero rows, was slower: the
-/// contiguous update vectorises, and fill-in leaves l mostly nonzero.) On the tractor (51 states) 87 % of J is zero: the 17 balance states feed no
-/// derivative, so their columns are unit columns, and each chamber couples to a few nodes.
+/// changes, and the work falls with the zeros of the Newton matrix I − cJ. On the tractor
+/// (51 states) 86–91 % of J is zero: the 17 balance states feed no derivative, so their
+/// columns are unit columns, and each chamber couples to a few nodes. (Skipping the zeros of
+/// the pivot column l as well, through a list of its nonzero rows, was slower: the contiguous
+/// update vectorises, and fill-in leaves l mostly nonzero.)
 /// Why not a sparse LU (faer's, through diffsol): it needs the sparsity pattern up front, and
 /// the pattern at the first state misses entries that appear later (231 nonzeros at t = 0,
 /// 356 a second later, on the sine).
