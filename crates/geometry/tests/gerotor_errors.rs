@@ -256,6 +256,45 @@ fn a_step_that_does_not_divide_a_revolution_is_refused() {
     assert!(e.contains("--step"), "{e}");
 }
 
+#[test]
+fn a_step_too_coarse_for_the_chamber_cycle_is_refused_and_a_coarse_one_warned() {
+    let c = Case::new();
+    // 30° samples the 60° chamber cycle of the 6-tooth rotor twice: until 24 December this
+    // came out as "IN and OUT swapped", and 15° as 38.7 cm³/rev for a 60 cm³ motor.
+    for step in [30.0, 15.0, 6.0] {
+        let e = c
+            .fails(
+                &c.p("_rotor.stl"),
+                &c.p("_stator.stl"),
+                &c.p(".manifest.toml"),
+                step,
+            )
+            .to_string();
+        assert!(
+            e.contains("--step") && e.contains("too coarse") && e.contains("5.00 or less"),
+            "{e}"
+        );
+    }
+    // 5°: 12 rows a cycle, accepted, with the shortfall named (sin x / x at x = 30°: 4.5 %).
+    let r = c.run_reference(5.0).unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("4.5 % short") && w.contains("1.65 or less")),
+        "{:?}",
+        r.warnings
+    );
+    // The shortfall the warning estimates is the table's: 57.6 against 59.9 cm³/rev at 1°.
+    let fine = c.run_reference(1.0).unwrap();
+    assert!(
+        fine.warnings.iter().all(|w| !w.contains("short")),
+        "{:?}",
+        fine.warnings
+    );
+    let short = 1.0 - r.summary.displacement_cm3_per_rev / fine.summary.displacement_cm3_per_rev;
+    assert!((0.02..0.06).contains(&short), "{short}");
+}
+
 fn synth_err(params: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("p.toml");

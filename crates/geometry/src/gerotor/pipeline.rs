@@ -203,6 +203,53 @@ pub const MAX_AGAINST_FLOW_FRACTION: f64 = 0.2;
 /// `GerotorSet::check_in_and_out_apart`).
 pub const MAX_IN_AND_OUT_FRACTION: f64 = 0.02;
 
+/// Fewest table rows over one chamber's fill-and-empty cycle: below it the central
+/// differences make dV/dθ and the displacement short by more than 4.5 % (sin x / x at
+/// x = 2π/12), and the commutation checks judge a handful of points a cycle.
+pub const MIN_STEPS_PER_CHAMBER_CYCLE: f64 = 12.0;
+
+/// Shortfall of the table's displacement from central differences above which [`run`] warns.
+pub const STEP_SHORTFALL_WARNING: f64 = 0.005;
+
+/// A chamber fills and empties once per 360°/z of gear angle (z rotor teeth: 60° on the
+/// shipped motors). The table's dV/dθ comes from central differences over `step_deg`, which
+/// shrink a swing of that period by sin x / x, x = 2π·step/period (57.6 for 60 cm³ at 5°).
+/// A step with fewer than [`MIN_STEPS_PER_CHAMBER_CYCLE`] rows a cycle is refused (30° gave
+/// a misleading "commutation swapped" error, 15° a displacement of 38.7 cm³ for 60); one
+/// whose shortfall exceeds [`STEP_SHORTFALL_WARNING`] gives a warning naming it.
+pub fn check_step_against_chamber_cycle(
+    step_deg: f64,
+    teeth_internal: usize,
+) -> Result<Option<String>, String> {
+    let period_deg = 360.0 / teeth_internal.max(1) as f64;
+    let rows_per_cycle = period_deg / step_deg;
+    let largest_step = period_deg / MIN_STEPS_PER_CHAMBER_CYCLE;
+    if rows_per_cycle < MIN_STEPS_PER_CHAMBER_CYCLE {
+        return Err(format!(
+            "--step {step_deg}: a chamber fills and empties once every {period_deg:.1} deg of \
+             gear angle ({teeth_internal} rotor teeth), and this step samples that cycle \
+             {rows_per_cycle:.1} times: too coarse for the volumes, dV/dθ and the commutation \
+             checks. Give --step {largest_step:.2} or less (the default 0.1 is what the \
+             simulator's tables use)"
+        ));
+    }
+    let x = std::f64::consts::TAU / rows_per_cycle;
+    let shortfall = 1.0 - x.sin() / x;
+    if shortfall > STEP_SHORTFALL_WARNING {
+        // x²/6 ≈ shortfall: the step that keeps it below the warning level.
+        let fine = period_deg * (6.0 * STEP_SHORTFALL_WARNING).sqrt() / std::f64::consts::TAU;
+        return Ok(Some(format!(
+            "--step {step_deg}: the table's dV/dθ and displacement are about {:.1} % short \
+             (central differences over a {period_deg:.1} deg chamber cycle); --step {:.2} or \
+             less keeps it under {:.1} %",
+            100.0 * shortfall,
+            (fine * 100.0).floor() / 100.0,
+            100.0 * STEP_SHORTFALL_WARNING
+        )));
+    }
+    Ok(None)
+}
+
 /// What [`run`] wrote.
 #[derive(Debug, Clone)]
 pub struct RunReport {
@@ -234,6 +281,16 @@ pub fn run(
         message,
     })?;
     let set = GerotorSet::load(rotor, stator, manifest)?;
+    let mut warnings = Vec::new();
+    if let Some(w) = check_step_against_chamber_cycle(step_deg, set.manifest.teeth_internal)
+        .map_err(|message| GeometryError::Config {
+            path: manifest.into(),
+            field: "--step".into(),
+            message,
+        })?
+    {
+        warnings.push(w);
+    }
     let stem = name.unwrap_or(&set.manifest.name).to_string();
     if stem.is_empty()
         || !stem
@@ -247,7 +304,6 @@ pub fn run(
         });
     }
     let (table, summary) = set.table(steps)?;
-    let mut warnings = Vec::new();
     if let Some(toml::Value::String(text)) = set.manifest.nominal.get("displacement")
         && let Ok(v) = super::units::parse_quantity(
             text,
