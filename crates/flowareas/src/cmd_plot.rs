@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use hydrosteer_geometry::csv_lines::LineIndex;
+
 /// Arguments of `flowareas plot`.
 #[derive(clap::Args, Debug)]
 pub struct PlotArgs {
@@ -31,6 +33,7 @@ pub fn run(a: &PlotArgs) -> Result<(), String> {
 /// rows of as many fields, every field a finite number, and the angles strictly increasing
 /// (a line drawn through unsorted angles zigzags and looks like a real curve).
 fn check_table(path: &Path, text: &str) -> Result<(), String> {
+    let index = LineIndex::new(text.as_bytes(), None);
     let mut reader = csv::ReaderBuilder::new()
         .flexible(true)
         .from_reader(text.as_bytes());
@@ -49,7 +52,7 @@ fn check_table(path: &Path, text: &str) -> Result<(), String> {
     let mut previous_angle: Option<(f64, u64)> = None;
     for rec in reader.records() {
         let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let line = index.line(rec.position());
         if rec.len() != headers.len() {
             return Err(format!(
                 "{}:{line}: {} fields, the header has {}: the table is cut short or edited; \

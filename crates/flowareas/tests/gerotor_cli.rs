@@ -240,7 +240,9 @@ fn a_coarse_step_does_not_doubt_a_right_manifest() {
         assert!(o.status.success(), "--step {step}: {err}");
         err
     };
-    for step in ["5", "3", "10", "0.5"] {
+    // 5° is the coarsest step allowed (12 rows a 60° chamber cycle; 10° is refused since
+    // 24 December): its table falls 4 % short, the manifest check must not
+    for step in ["5", "3", "4", "0.5"] {
         let err = run(step);
         assert!(
             !err.contains("is this the manifest"),

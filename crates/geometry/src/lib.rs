@@ -10,6 +10,7 @@
 //!   commutation areas of a rotor and a stator.
 #![warn(missing_docs)]
 
+pub mod csv_lines;
 pub mod error;
 mod fast_hash;
 pub mod gerotor;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::table::Table1;
-use crate::valve_table::read_numeric_csv;
+use crate::valve_table::{NumericCsv, read_numeric_csv};
 
 /// Columns for chamber `i` in [`OrbitTable::table`]: base index `6 i`, then these offsets.
 pub mod col {
@@ -45,7 +45,11 @@ fn table_err(path: &Path, message: impl Into<String>) -> SimError {
 impl OrbitTable {
     /// Read a table with `chamber{i}_*` columns for i = 1..N (N found from the header).
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, mut rows) = read_numeric_csv(path)?;
+        let NumericCsv {
+            header,
+            mut rows,
+            lines,
+        } = read_numeric_csv(path)?;
         if header.first().map(String::as_str) != Some("angle_deg") {
             return Err(table_err(path, "first column must be `angle_deg`"));
         }
@@ -114,7 +118,7 @@ impl OrbitTable {
                     path,
                     format!(
                         "line {}: chamber{i}_volume_mm3 = {} is not positive (a chamber needs a dead volume)",
-                        k + 2,
+                        lines[k],
                         v * 1e9
                     ),
                 ));
@@ -139,7 +143,7 @@ impl OrbitTable {
                         path,
                         format!(
                             "line {}: chamber{i}_{port}_area_mm2 is negative ({})",
-                            k + 2,
+                            lines[k],
                             a * 1e6
                         ),
                     ));

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::table::Table1;
+use hydrosteer_geometry::csv_lines::LineIndex;
 
 /// One passage of the valve: an orifice between two named nodes.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,8 +40,16 @@ fn table_err(path: &Path, message: impl Into<String>) -> SimError {
     }
 }
 
-/// Read every row of a CSV with a header into (header, rows of f64); messages give the line.
-pub(crate) fn read_numeric_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), SimError> {
+/// A CSV of numbers with a header, and the file's line of each row.
+pub(crate) struct NumericCsv {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+    /// 1-based line in the file of each row (blank and `#` lines counted), for messages.
+    pub lines: Vec<u64>,
+}
+
+/// Read every row of a CSV with a header into numbers; messages give the line.
+pub(crate) fn read_numeric_csv(path: &Path) -> Result<NumericCsv, SimError> {
     let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
         path: path.to_path_buf(),
         source: e,
@@ -55,17 +64,20 @@ pub(crate) fn read_numeric_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>
         .iter()
         .map(str::to_string)
         .collect();
+    let index = LineIndex::new(text.as_bytes(), Some(b'#'));
     let mut rows = Vec::new();
-    for (k, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| table_err(path, format!("line {}: {e}", k + 2)))?;
+    let mut lines = Vec::new();
+    for rec in reader.records() {
+        let rec =
+            rec.map_err(|e| table_err(path, format!("line {}: {e}", index.line(e.position()))))?;
+        let line = index.line(rec.position());
         let mut row = Vec::with_capacity(rec.len());
         for (j, field) in rec.iter().enumerate() {
             let v: f64 = field.parse().map_err(|_| {
                 table_err(
                     path,
                     format!(
-                        "line {}: column `{}`: `{field}` is not a number",
-                        k + 2,
+                        "line {line}: column `{}`: `{field}` is not a number",
                         header[j]
                     ),
                 )
@@ -73,17 +85,22 @@ pub(crate) fn read_numeric_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>
             if !v.is_finite() {
                 return Err(table_err(
                     path,
-                    format!("line {}: column `{}` is not finite", k + 2, header[j]),
+                    format!("line {line}: column `{}` is not finite", header[j]),
                 ));
             }
             row.push(v);
         }
         rows.push(row);
+        lines.push(line);
     }
     if rows.len() < 2 {
         return Err(table_err(path, "needs at least two data rows"));
     }
-    Ok((header, rows))
+    Ok(NumericCsv {
+        header,
+        rows,
+        lines,
+    })
 }
 
 /// Passages every steering unit of this model's topology needs: metering in (P-LG, P-RG),
@@ -137,7 +154,11 @@ impl ValveTable {
     /// Read a valve table; every `C_area_mm2` column needs its `C_dh_mm` (or `C_perimeter_mm`),
     /// the angles must increase, and [`REQUIRED_PASSAGES`] must be there.
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, rows) = read_numeric_csv(path)?;
+        let NumericCsv {
+            header,
+            rows,
+            lines,
+        } = read_numeric_csv(path)?;
         check_header(path, &header)?;
         // in the file's own terms (degrees, line numbers) before the table sees radians
         for (k, w) in rows.windows(2).enumerate() {
@@ -146,10 +167,10 @@ impl ValveTable {
                     path,
                     format!(
                         "line {}: angle_deg {} is not above {} on line {}: the angles must be strictly increasing",
-                        k + 3,
+                        lines[k + 1],
                         w[1][0],
                         w[0][0],
-                        k + 2
+                        lines[k]
                     ),
                 ));
             }
@@ -172,7 +193,7 @@ impl ValveTable {
             if let Some((k, a)) = area.iter().enumerate().find(|(_, a)| **a < 0.0) {
                 return Err(table_err(
                     path,
-                    format!("line {}: `{h}` is negative ({} mm²)", k + 2, a * 1e6),
+                    format!("line {}: `{h}` is negative ({} mm²)", lines[k], a * 1e6),
                 ));
             }
             let dh: Vec<f64> = if let Some(j) = col(&format!("{name}_dh_mm")) {
@@ -201,7 +222,7 @@ impl ValveTable {
                     path,
                     format!(
                         "line {}: `{name}` has an area but no hydraulic diameter",
-                        k + 2
+                        lines[k]
                     ),
                 ));
             }

@@ -96,6 +96,27 @@ fn unknown_channels_and_wrong_units_are_named() {
 }
 
 #[test]
+fn line_numbers_count_blank_and_comment_lines() {
+    // The csv reader's own count skipped blank lines: it said line 3 for the file's line 6.
+    let e = err(
+        &format!("{HEAD}0,0,0.1,0\n\n\n# pause\n0.01,0.1,x,1\n"),
+        Missing::Error,
+    );
+    assert!(e.contains("line 6, column 3 (`sw_torque_Nm`)"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.csv");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n1,100,1.3,1\n\n# again\n1,100,1.3,1\n",
+    )
+    .unwrap();
+    let e = summary_table::read(&p, Missing::Error)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 5") && e.contains("repeats line 2"), "{e}");
+}
+
+#[test]
 fn summary_tables_and_campaign_files_are_checked() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.csv");

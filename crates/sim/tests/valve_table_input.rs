@@ -96,3 +96,19 @@ fn a_repeated_angle_is_named_in_degrees_with_its_line() {
         "{err}"
     );
 }
+
+#[test]
+fn lines_after_comments_and_blank_lines_are_counted_as_an_editor_counts_them() {
+    // Two lines inserted after the header: the repeated angle of file line 103 follows the one
+    // of line 102 (the csv reader alone said 101 and 100, not counting the blank line).
+    let err = load_with(|mut l| {
+        l[100] = l[99].clone();
+        l.insert(1, "# a comment".to_string());
+        l.insert(2, String::new());
+        l
+    });
+    assert!(
+        err.contains("line 103: angle_deg -10.1 is not above -10.1 on line 102"),
+        "{err}"
+    );
+}

@@ -14,7 +14,7 @@ use std::path::Path;
 use crate::error::SimError;
 use crate::real::Real;
 use crate::table::Table1;
-use crate::valve_table::read_numeric_csv;
+use crate::valve_table::{NumericCsv, read_numeric_csv};
 
 /// Tabulated spring characteristic (angle in rad, torque in N·m).
 #[derive(Debug, Clone)]
@@ -38,7 +38,7 @@ impl LeafSpring {
 
     /// Read `angle_deg, torque_Nm`.
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, rows) = read_numeric_csv(path)?;
+        let NumericCsv { header, rows, .. } = read_numeric_csv(path)?;
         if header != ["angle_deg", "torque_Nm"] {
             return Err(SimError::Table {
                 path: path.to_path_buf(),

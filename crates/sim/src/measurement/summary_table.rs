@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::measurement::time_series::Missing;
+use hydrosteer_geometry::csv_lines::LineIndex;
 
 /// One condition.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,14 +47,15 @@ fn err(path: &Path, message: String) -> SimError {
 
 /// Read and check a summary table.
 pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
-    let file = std::fs::File::open(path).map_err(|e| SimError::Io {
+    let bytes = std::fs::read(path).map_err(|e| SimError::Io {
         path: path.to_path_buf(),
         source: e,
     })?;
+    let index = LineIndex::new(&bytes, Some(b'#'));
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_reader(file);
+        .from_reader(bytes.as_slice());
     let header = rdr
         .headers()
         .map_err(|e| err(path, format!("line 1: cannot read the header: {e}")))?
@@ -86,10 +88,10 @@ pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
     let mut masked = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
+            let line = index.line(e.position());
             err(path, format!("line {line}: {e}"))
         })?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let line = index.line(rec.position());
         let mut v = [0.0; 4];
         for j in 0..4 {
             let k = at[j];

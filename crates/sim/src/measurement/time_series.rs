@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::measurement::channel::{Channel, NameError, known_columns};
+use hydrosteer_geometry::csv_lines::LineIndex;
 
 /// What to do with an empty or `NaN` cell of an output channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -87,6 +88,7 @@ pub fn read_from<R: std::io::Read>(
     missing: Missing,
 ) -> Result<TimeSeries, SimError> {
     let bytes = blank_whitespace_lines(reader, path)?;
+    let index = LineIndex::new(&bytes, Some(b'#'));
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
@@ -189,10 +191,10 @@ pub fn read_from<R: std::io::Read>(
     let mut masked = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
+            let line = index.line(e.position());
             table_err(path, format!("line {line}: {e}"))
         })?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let line = index.line(rec.position());
         if let Some(k) = trailing_col
             && let Some(v) = rec.get(k).filter(|v| !v.is_empty())
         {

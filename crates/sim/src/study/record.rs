@@ -77,7 +77,8 @@ impl LoopSeries {
 
     /// Read the CSV written by [`LoopSeries::csv_text`].
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, rows) = crate::valve_table::read_numeric_csv(path)?;
+        let crate::valve_table::NumericCsv { header, rows, .. } =
+            crate::valve_table::read_numeric_csv(path)?;
         if header != ["time_s", "sw_angle_deg", "sw_torque_Nm"] {
             return Err(err(path, format!("unexpected columns {header:?}")));
         }

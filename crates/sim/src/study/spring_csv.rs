@@ -13,7 +13,7 @@ use std::path::Path;
 
 use super::valve_csv::interpolate;
 use crate::error::SimError;
-use crate::valve_table::read_numeric_csv;
+use crate::valve_table::{NumericCsv, read_numeric_csv};
 
 /// Points of a spring characteristic (deg, N·m), angle increasing.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,7 +27,7 @@ pub struct SpringCsv {
 impl SpringCsv {
     /// Read `angle_deg, torque_Nm`.
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, rows) = read_numeric_csv(path)?;
+        let NumericCsv { header, rows, .. } = read_numeric_csv(path)?;
         if header != ["angle_deg", "torque_Nm"] {
             return Err(SimError::Table {
                 path: path.to_path_buf(),

@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use crate::error::SimError;
-use crate::valve_table::read_numeric_csv;
+use crate::valve_table::{NumericCsv, read_numeric_csv};
 
 /// Columns of a valve table.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,7 +49,7 @@ pub fn interpolate(x: &[f64], y: &[f64], t: f64) -> f64 {
 impl ValveCsv {
     /// Read a valve table file.
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let (header, rows) = read_numeric_csv(path)?;
+        let NumericCsv { header, rows, .. } = read_numeric_csv(path)?;
         if header.first().map(String::as_str) != Some("angle_deg") {
             return Err(SimError::Table {
                 path: path.to_path_buf(),
