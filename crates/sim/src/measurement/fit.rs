@@ -31,6 +31,10 @@ pub struct FitOptions {
     /// the finite-difference Jacobians mislead the solver (measured on two hidden effects:
     /// the fit stalls at 0.19 N·m torque RMS with 1e-3, reaches 0.049 N·m with 1e-4).
     pub solver_rtol: f64,
+    /// A second start of the joint solve, with the effect magnitudes that start at zero this
+    /// many typical scales in (the first start: one); the better end is kept (`None`: one
+    /// start). See [`fit`].
+    pub second_start: Option<f64>,
 }
 
 impl Default for FitOptions {
@@ -39,6 +43,7 @@ impl Default for FitOptions {
             lsq: Options::default(),
             max_points: 300,
             solver_rtol: 1e-4,
+            second_start: Some(2.0),
         }
     }
 }
@@ -296,7 +301,19 @@ pub fn fit(
             }
         })
         .collect();
-    let mut sol = lsq::solve(&family, z0.clone(), opts.lsq)?;
+    // The residual has more than one basin in some effects' magnitudes, and which one the
+    // solver falls into from one start can turn on rounding: the hidden compliance of the
+    // tests ends at 0.0143 N·m from one scale in, but at 0.0213 (χ² 4.85e4 against 5.39e3,
+    // line air 1.6e-6 against 2.0e-6) with a tanh that differs from libm's by 2 ulp, and
+    // restarts from that end do not leave it (a local minimum, not an early stop). From two
+    // scales in both arithmetics reach the low basin (0.0142, 0.0143; half a scale: 0.0145).
+    let mut starts = vec![z0.clone()];
+    if let Some(k) = opts.second_start
+        && z0.iter().any(|v| *v != 0.0)
+    {
+        starts.push(z0.iter().map(|v| v * k).collect());
+    }
+    let mut sol = lsq::solve_from_starts(&family, starts, opts.lsq)?;
     if with.len() >= 2 {
         // Several nonlinear effects together: from all magnitudes at once the solver can
         // settle where one effect stands in for another (hidden compliance + spring asymmetry:

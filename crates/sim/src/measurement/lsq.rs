@@ -395,6 +395,27 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
     Ok(best)
 }
 
+/// [`solve`] from each start in turn, the end with the lowest ‖r‖² kept, every run's work
+/// counted: for a residual with more than one basin, where a single start's basin can turn on
+/// rounding (the fit's second start, `FitOptions::second_start`).
+pub fn solve_from_starts<R: Residuals>(
+    problem: &R,
+    starts: Vec<Vec<f64>>,
+    opts: Options,
+) -> Result<Solution, SimError> {
+    let mut starts = starts.into_iter();
+    let first = starts
+        .next()
+        .ok_or_else(|| SimError::Calibration("least squares: no start point".to_string()))?;
+    let mut best = solve(problem, first, opts)?;
+    let cost = |r: &[f64], _: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    for z in starts {
+        let again = solve(problem, z, opts)?;
+        keep_better(&mut best, again, cost);
+    }
+    Ok(best)
+}
+
 /// `again` in place of `best` if its cost (of residual and z) is lower; every run's work
 /// counts, whichever point is kept.
 pub fn keep_better(best: &mut Solution, again: Solution, cost: impl Fn(&[f64], &[f64]) -> f64) {
@@ -556,6 +577,45 @@ mod tests {
         fn bounds(&self) -> Option<Vec<(f64, f64)>> {
             Some(vec![(-1.0, 1.0)])
         }
+    }
+
+    /// A double well, cost 4(z² − 1)² + (z − 1)²/4: the global minimum 0 at z = 1, a local
+    /// one of about 1 near z = −1.
+    struct DoubleWell;
+
+    impl Residuals for DoubleWell {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points
+                .iter()
+                .map(|z| vec![2.0 * (z[0] * z[0] - 1.0), 0.5 * (z[0] - 1.0)])
+                .collect())
+        }
+    }
+
+    #[test]
+    fn of_several_starts_the_best_end_is_kept_and_all_work_counted() {
+        let opts = Options {
+            fd_step: 1e-6,
+            coarse_restart: 0.0,
+            ..Options::default()
+        };
+        let cost = |s: &Solution| s.residual.iter().map(|r| r * r).sum::<f64>();
+        let local = solve(&DoubleWell, vec![-1.5], opts).unwrap();
+        assert!(
+            (local.z[0] + 1.0).abs() < 0.1 && cost(&local) > 0.9,
+            "{local:?}"
+        );
+        let global = solve(&DoubleWell, vec![0.6], opts).unwrap();
+        assert!(
+            (global.z[0] - 1.0).abs() < 1e-3 && cost(&global) < 1e-6,
+            "{global:?}"
+        );
+        for starts in [vec![vec![-1.5], vec![0.6]], vec![vec![0.6], vec![-1.5]]] {
+            let both = solve_from_starts(&DoubleWell, starts, opts).unwrap();
+            assert_eq!(both.z, global.z);
+            assert_eq!(both.evaluations, local.evaluations + global.evaluations);
+        }
+        assert!(solve_from_starts(&DoubleWell, Vec::new(), opts).is_err());
     }
 
     #[test]
