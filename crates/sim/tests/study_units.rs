@@ -388,9 +388,16 @@ fn report_files_and_plots_from_synthetic_runs() {
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.starts_with("variant,name,status,neutral,peak_torque_Nm"),
+        header.starts_with("variant,name,status,neutral (deg),peak_torque_Nm"),
         "{header}"
     );
+    // the values as numbers under their unit (\"1 deg\", \"4 deg\"); the baseline's cell empty
+    let neutral: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap())
+        .collect();
+    assert_eq!(neutral, ["", "1", "4", ""], "{csv}");
     assert!(
         header.contains("run.duration_s") && !header.contains("wall_time"),
         "{header}"

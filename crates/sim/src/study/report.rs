@@ -7,6 +7,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use super::quantity_text::QuantityText;
 use super::record::RunRecord;
 use crate::error::SimError;
 use crate::output::write_text_atomic;
@@ -98,8 +99,30 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
         .first()
         .map(|r| r.metrics.columns().iter().map(|(n, _)| *n).collect())
         .unwrap_or_default();
+    // A parameter whose every value is a number with one unit ("0.5 deg", "-0.5 deg") gets
+    // the unit in its column name and bare numbers in its cells, as every other column.
+    let units: Vec<Option<String>> = params
+        .iter()
+        .map(|p| {
+            let mut unit: Option<String> = None;
+            for r in records {
+                let Some((_, v)) = r.labels.iter().find(|(n, _)| n == p) else {
+                    continue;
+                };
+                let q = QuantityText::parse(v).filter(|q| !q.unit.is_empty())?;
+                match &unit {
+                    Some(u) if *u != q.unit => return None,
+                    _ => unit = Some(q.unit),
+                }
+            }
+            unit
+        })
+        .collect();
     let mut header = vec!["variant".to_string(), "name".into(), "status".into()];
-    header.extend(params.iter().cloned());
+    header.extend(params.iter().zip(&units).map(|(p, u)| match u {
+        Some(u) => format!("{p} ({u})"),
+        None => p.clone(),
+    }));
     header.extend(metric_names.iter().map(|s| s.to_string()));
     header.extend(run_keys.iter().map(|k| format!("run.{k}")));
     let mut s = header
@@ -112,13 +135,17 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
     let mut rows: Vec<(&str, String)> = Vec::new();
     for r in records {
         let mut row = vec![csv_field(&r.id), csv_field(&r.name), "ok".to_string()];
-        for p in &params {
-            row.push(csv_field(
-                r.labels
-                    .iter()
-                    .find(|(n, _)| n == p)
-                    .map_or("", |(_, v)| v.as_str()),
-            ));
+        for (p, unit) in params.iter().zip(&units) {
+            let label = r
+                .labels
+                .iter()
+                .find(|(n, _)| n == p)
+                .map_or("", |(_, v)| v.as_str());
+            let number = unit
+                .as_ref()
+                .and_then(|_| QuantityText::parse(label))
+                .map(|q| q.number.to_string());
+            row.push(csv_field(number.as_deref().unwrap_or(label)));
         }
         row.extend(r.metrics.columns().iter().map(|(_, v)| num(*v)));
         let flat = flatten_numbers(&r.summary);
