@@ -271,7 +271,7 @@ fn a_step_too_coarse_for_the_chamber_cycle_is_refused_and_a_coarse_one_warned() 
             )
             .to_string();
         assert!(
-            e.contains("--step") && e.contains("too coarse") && e.contains("5.00 or less"),
+            e.contains("--step") && e.contains("too coarse") && e.contains("--step 5 or less"),
             "{e}"
         );
     }
@@ -280,7 +280,7 @@ fn a_step_too_coarse_for_the_chamber_cycle_is_refused_and_a_coarse_one_warned() 
     assert!(
         r.warnings
             .iter()
-            .any(|w| w.contains("4.5 % short") && w.contains("1.65 or less")),
+            .any(|w| w.contains("4.5 % short") && w.contains("--step 1.5 keeps")),
         "{:?}",
         r.warnings
     );

@@ -73,6 +73,46 @@ pub enum Kind {
     Capacitance,
 }
 
+/// Whether some [`Kind`] accepts `unit` (any spelling [`normalise_unit`] accepts), other than
+/// the bare number: so that the tail of a label such as `2_spool.stl` is not taken for one.
+pub fn is_known_unit(unit: &str) -> bool {
+    use Kind::*;
+    const ALL: [Kind; 24] = [
+        Pressure,
+        Volume,
+        Area,
+        Length,
+        Angle,
+        AngularSpeed,
+        Flow,
+        Torque,
+        RotationalStiffness,
+        RotationalDamping,
+        IntegralGain,
+        Inertia,
+        KinematicViscosity,
+        Density,
+        Time,
+        FlowGain,
+        Ratio,
+        Mass,
+        CorneringStiffness,
+        Speed,
+        Frequency,
+        Displacement,
+        TorquePerPressure,
+        Capacitance,
+    ];
+    // a kind added to the enum fails to compile here until it is listed, here and in ALL
+    let _every_kind_listed = |k: Kind| match k {
+        Pressure | Volume | Area | Length | Angle | AngularSpeed | Flow | Torque
+        | RotationalStiffness | RotationalDamping | IntegralGain | Inertia | KinematicViscosity
+        | Density | Time | FlowGain | Ratio | Mass | CorneringStiffness | Speed | Frequency
+        | Displacement | TorquePerPressure | Capacitance => (),
+    };
+    !unit.trim().is_empty() && ALL.iter().any(|k| k.factor(unit).is_some())
+}
+
 impl Kind {
     fn name(self) -> &'static str {
         match self {
@@ -376,6 +416,16 @@ pub fn si_in(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn known_units_are_told_from_other_tails() {
+        for u in ["deg", "°", "N·m", "N m", "cm³", "bar", "L/min", "%", "rpm"] {
+            assert!(is_known_unit(u), "{u}");
+        }
+        for u in ["", " ", "_spool.stl", "x", "deg deg"] {
+            assert!(!is_known_unit(u), "{u}");
+        }
+    }
 
     #[test]
     fn tractor_units_parse_and_reject() {

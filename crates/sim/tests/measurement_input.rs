@@ -103,6 +103,12 @@ fn line_numbers_count_blank_and_comment_lines() {
         Missing::Error,
     );
     assert!(e.contains("line 6, column 3 (`sw_torque_Nm`)"), "{e}");
+    // comment lines before the header: the header's own line
+    let e = err(
+        "# rig 2, 24 December\n# 10 rpm\ntime_s,sw_angle_deg,wheel_speed_rpm\n0,0,1\n",
+        Missing::Error,
+    );
+    assert!(e.contains("line 3, column 3 (`wheel_speed_rpm`)"), "{e}");
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.csv");
     std::fs::write(

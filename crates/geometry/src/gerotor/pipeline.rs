@@ -219,18 +219,22 @@ pub const STEP_SHORTFALL_WARNING: f64 = 0.005;
 /// whose shortfall exceeds [`STEP_SHORTFALL_WARNING`] gives a warning naming it.
 pub fn check_step_against_chamber_cycle(
     step_deg: f64,
+    steps_per_revolution: usize,
     teeth_internal: usize,
 ) -> Result<Option<String>, String> {
-    let period_deg = 360.0 / teeth_internal.max(1) as f64;
-    let rows_per_cycle = period_deg / step_deg;
-    let largest_step = period_deg / MIN_STEPS_PER_CHAMBER_CYCLE;
-    if rows_per_cycle < MIN_STEPS_PER_CHAMBER_CYCLE {
+    let teeth = teeth_internal.max(1);
+    let period_deg = 360.0 / teeth as f64;
+    // in whole rows, so that a step of exactly a twelfth of the cycle is not refused by rounding
+    let min_rows = MIN_STEPS_PER_CHAMBER_CYCLE as usize * teeth;
+    let rows_per_cycle = steps_per_revolution as f64 / teeth as f64;
+    if steps_per_revolution < min_rows {
         return Err(format!(
             "--step {step_deg}: a chamber fills and empties once every {period_deg:.1} deg of \
              gear angle ({teeth_internal} rotor teeth), and this step samples that cycle \
              {rows_per_cycle:.1} times: too coarse for the volumes, dV/dθ and the commutation \
-             checks. Give --step {largest_step:.2} or less (the default 0.1 is what the \
-             simulator's tables use)"
+             checks. Give --step {} or less (the default 0.1 is what the simulator's tables \
+             use)",
+            largest_round_step(period_deg / MIN_STEPS_PER_CHAMBER_CYCLE)
         ));
     }
     let x = std::f64::consts::TAU / rows_per_cycle;
@@ -240,14 +244,27 @@ pub fn check_step_against_chamber_cycle(
         let fine = period_deg * (6.0 * STEP_SHORTFALL_WARNING).sqrt() / std::f64::consts::TAU;
         return Ok(Some(format!(
             "--step {step_deg}: the table's dV/dθ and displacement are about {:.1} % short \
-             (central differences over a {period_deg:.1} deg chamber cycle); --step {:.2} or \
-             less keeps it under {:.1} %",
+             (central differences over a {period_deg:.1} deg chamber cycle); --step {} keeps \
+             it under {:.1} %",
             100.0 * shortfall,
-            (fine * 100.0).floor() / 100.0,
+            largest_round_step(fine),
             100.0 * STEP_SHORTFALL_WARNING
         )));
     }
     Ok(None)
+}
+
+/// The largest of the round steps that divide 360° (30, 20, 15, … 0.1, 0.05, …) not above
+/// `limit_deg`, to suggest a step the command accepts.
+fn largest_round_step(limit_deg: f64) -> f64 {
+    const ROUND: [f64; 21] = [
+        30.0, 20.0, 15.0, 12.0, 10.0, 9.0, 8.0, 6.0, 5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.0, 0.5, 0.25,
+        0.2, 0.1, 0.05, 0.01,
+    ];
+    ROUND
+        .into_iter()
+        .find(|s| *s <= limit_deg + 1e-9)
+        .unwrap_or(0.01)
 }
 
 /// What [`run`] wrote.
@@ -282,7 +299,7 @@ pub fn run(
     })?;
     let set = GerotorSet::load(rotor, stator, manifest)?;
     let mut warnings = Vec::new();
-    if let Some(w) = check_step_against_chamber_cycle(step_deg, set.manifest.teeth_internal)
+    if let Some(w) = check_step_against_chamber_cycle(step_deg, steps, set.manifest.teeth_internal)
         .map_err(|message| GeometryError::Config {
             path: manifest.into(),
             field: "--step".into(),

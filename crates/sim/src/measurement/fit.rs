@@ -308,10 +308,22 @@ pub fn fit(
     // restarts from that end do not leave it (a local minimum, not an early stop). From two
     // scales in both arithmetics reach the low basin (0.0142, 0.0143; half a scale: 0.0145).
     let mut starts = vec![z0.clone()];
-    if let Some(k) = opts.second_start
+    if let Some(k) = opts.second_start.filter(|k| k.is_finite() && *k > 0.0)
         && z0.iter().any(|v| *v != 0.0)
     {
-        starts.push(z0.iter().map(|v| v * k).collect());
+        // the magnitudes that start one scale in start k scales in, within their bound
+        let z1 = z0
+            .iter()
+            .zip(&params)
+            .map(|(&z, p)| {
+                if z == 0.0 {
+                    0.0
+                } else {
+                    k.min((p.upper - p.value) / p.scale)
+                }
+            })
+            .collect();
+        starts.push(z1);
     }
     let mut sol = lsq::solve_from_starts(&family, starts, opts.lsq)?;
     if with.len() >= 2 {

@@ -397,7 +397,9 @@ pub fn solve<R: Residuals>(problem: &R, z0: Vec<f64>, opts: Options) -> Result<S
 
 /// [`solve`] from each start in turn, the end with the lowest ‖r‖² kept, every run's work
 /// counted: for a residual with more than one basin, where a single start's basin can turn on
-/// rounding (the fit's second start, `FitOptions::second_start`).
+/// rounding (the fit's second start, `FitOptions::second_start`). The first start's error is
+/// the result's; a later start that fails (a model the solver cannot integrate there) is
+/// passed over, and the best end so far stands.
 pub fn solve_from_starts<R: Residuals>(
     problem: &R,
     starts: Vec<Vec<f64>>,
@@ -410,8 +412,9 @@ pub fn solve_from_starts<R: Residuals>(
     let mut best = solve(problem, first, opts)?;
     let cost = |r: &[f64], _: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     for z in starts {
-        let again = solve(problem, z, opts)?;
-        keep_better(&mut best, again, cost);
+        if let Ok(again) = solve(problem, z, opts) {
+            keep_better(&mut best, again, cost);
+        }
     }
     Ok(best)
 }
@@ -616,6 +619,23 @@ mod tests {
             assert_eq!(both.evaluations, local.evaluations + global.evaluations);
         }
         assert!(solve_from_starts(&DoubleWell, Vec::new(), opts).is_err());
+        // a later start that fails leaves the earlier end standing; a failing first start fails
+        let kept = solve_from_starts(&FailsBeyond(3.0), vec![vec![0.6], vec![5.0]], opts).unwrap();
+        assert_eq!(kept.z, global.z);
+        assert!(solve_from_starts(&FailsBeyond(3.0), vec![vec![5.0], vec![0.6]], opts).is_err());
+    }
+
+    /// [`DoubleWell`] whose evaluation fails beyond z = the bound (a model the ODE solver
+    /// cannot integrate there).
+    struct FailsBeyond(f64);
+
+    impl Residuals for FailsBeyond {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            if points.iter().any(|z| z[0] > self.0) {
+                return Err(SimError::Calibration("no solution there".to_string()));
+            }
+            DoubleWell.evaluate(points)
+        }
     }
 
     #[test]

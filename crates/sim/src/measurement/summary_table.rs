@@ -58,11 +58,16 @@ pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
         .from_reader(bytes.as_slice());
     let header = rdr
         .headers()
-        .map_err(|e| err(path, format!("line 1: cannot read the header: {e}")))?
+        .map_err(|e| {
+            let line = index.line(e.position()).max(1);
+            err(path, format!("line {line}: cannot read the header: {e}"))
+        })?
         .clone();
+    // `#` lines may come before the header
+    let hl = index.line(header.position()).max(1);
     let mut at = [usize::MAX; 4];
     for (k, name) in header.iter().enumerate() {
-        let here = format!("line 1, column {} (`{name}`)", k + 1);
+        let here = format!("line {hl}, column {} (`{name}`)", k + 1);
         match COLUMNS.iter().position(|c| *c == name) {
             Some(j) if at[j] != usize::MAX => {
                 return Err(err(path, format!("{here}: column appears twice")));
@@ -82,7 +87,7 @@ pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
         }
     }
     if let Some(j) = at.iter().position(|k| *k == usize::MAX) {
-        return Err(err(path, format!("line 1: no `{}` column", COLUMNS[j])));
+        return Err(err(path, format!("line {hl}: no `{}` column", COLUMNS[j])));
     }
     let mut rows: Vec<SummaryRow> = Vec::new();
     let mut masked = Vec::new();

@@ -95,8 +95,13 @@ pub fn read_from<R: std::io::Read>(
         .from_reader(bytes.as_slice());
     let header = rdr
         .headers()
-        .map_err(|e| table_err(path, format!("line 1: cannot read the header: {e}")))?
+        .map_err(|e| {
+            let line = index.line(e.position()).max(1);
+            table_err(path, format!("line {line}: cannot read the header: {e}"))
+        })?
         .clone();
+    // `#` lines may come before the header
+    let hl = index.line(header.position()).max(1);
     if let Some(sep) = [(";", "a semicolon"), ("\t", "a tab")]
         .iter()
         .find(|(c, _)| header.iter().any(|name| name.contains(*c)))
@@ -105,7 +110,7 @@ pub fn read_from<R: std::io::Read>(
         return Err(table_err(
             path,
             format!(
-                "line 1: the header is separated by {sep}; the separator must be a comma (export the file as comma-separated, with `.` as the decimal point)"
+                "line {hl}: the header is separated by {sep}; the separator must be a comma (export the file as comma-separated, with `.` as the decimal point)"
             ),
         ));
     }
@@ -115,7 +120,7 @@ pub fn read_from<R: std::io::Read>(
     // as spreadsheet exports write
     let mut trailing_col = None;
     for (k, name) in header.iter().enumerate() {
-        let here = format!("line 1, column {} (`{name}`)", k + 1);
+        let here = format!("line {hl}, column {} (`{name}`)", k + 1);
         if name.is_empty() {
             if k + 1 == header.len() && k > 0 {
                 trailing_col = Some(k);
@@ -124,7 +129,7 @@ pub fn read_from<R: std::io::Read>(
             return Err(table_err(
                 path,
                 format!(
-                    "line 1, column {}: the column has no name; name it (known: time_s, {}) or drop it",
+                    "line {hl}, column {}: the column has no name; name it (known: time_s, {}) or drop it",
                     k + 1,
                     known_columns().join(", ")
                 ),
@@ -178,12 +183,13 @@ pub fn read_from<R: std::io::Read>(
         }
     }
     let time_col =
-        time_col.ok_or_else(|| table_err(path, "line 1: no `time_s` column".to_string()))?;
+        time_col.ok_or_else(|| table_err(path, format!("line {hl}: no `time_s` column")))?;
     if !cols.iter().any(|(_, c)| *c == Channel::SwAngle) {
         return Err(table_err(
             path,
-            "line 1: no `sw_angle_deg` column: the measured steering-wheel angle drives the model"
-                .to_string(),
+            format!(
+                "line {hl}: no `sw_angle_deg` column: the measured steering-wheel angle drives the model"
+            ),
         ));
     }
     let mut time = Vec::new();
@@ -287,7 +293,7 @@ pub fn read_from<R: std::io::Read>(
         return Err(table_err(
             path,
             format!(
-                "line 1: no measured channel besides `time_s` and `sw_angle_deg`: nothing to compare the model with; add one of {}",
+                "line {hl}: no measured channel besides `time_s` and `sw_angle_deg`: nothing to compare the model with; add one of {}",
                 known_columns()
                     .into_iter()
                     .filter(|c| c != "sw_angle_deg")

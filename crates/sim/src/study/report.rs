@@ -109,7 +109,7 @@ pub fn metrics_csv(records: &[RunRecord], failures: &[Failure]) -> String {
                 let Some((_, v)) = r.labels.iter().find(|(n, _)| n == p) else {
                     continue;
                 };
-                let q = QuantityText::parse(v).filter(|q| !q.unit.is_empty())?;
+                let q = QuantityText::parse(v).filter(|q| crate::units::is_known_unit(&q.unit))?;
                 match &unit {
                     Some(u) if *u != q.unit => return None,
                     _ => unit = Some(q.unit),
