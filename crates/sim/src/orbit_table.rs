@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::table::Table1;
-use crate::valve_table::{NumericCsv, read_numeric_csv};
+use crate::valve_table::{NumericCsv, first_column_increasing, read_numeric_csv};
 
 /// Columns for chamber `i` in [`OrbitTable::table`]: base index `6 i`, then these offsets.
 pub mod col {
@@ -53,6 +53,7 @@ impl OrbitTable {
         if header.first().map(String::as_str) != Some("angle_deg") {
             return Err(table_err(path, "first column must be `angle_deg`"));
         }
+        first_column_increasing(path, &header, &rows, &lines)?;
         let chambers = (1..)
             .take_while(|i| {
                 header

@@ -48,6 +48,32 @@ pub(crate) struct NumericCsv {
     pub lines: Vec<u64>,
 }
 
+/// The first column (an angle in degrees) strictly increasing, checked in the file's own terms
+/// (its unit, its line numbers) before a table sees radians and row indices.
+pub(crate) fn first_column_increasing(
+    path: &Path,
+    header: &[String],
+    rows: &[Vec<f64>],
+    lines: &[u64],
+) -> Result<(), SimError> {
+    let name = header.first().map_or("angle_deg", String::as_str);
+    for (k, w) in rows.windows(2).enumerate() {
+        if w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater) {
+            return Err(table_err(
+                path,
+                format!(
+                    "line {}: {name} {} is not above {} on line {}: the angles must be strictly increasing",
+                    lines[k + 1],
+                    w[1][0],
+                    w[0][0],
+                    lines[k]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Read every row of a CSV with a header into numbers; messages give the line.
 pub(crate) fn read_numeric_csv(path: &Path) -> Result<NumericCsv, SimError> {
     let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
@@ -160,21 +186,7 @@ impl ValveTable {
             lines,
         } = read_numeric_csv(path)?;
         check_header(path, &header)?;
-        // in the file's own terms (degrees, line numbers) before the table sees radians
-        for (k, w) in rows.windows(2).enumerate() {
-            if w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater) {
-                return Err(table_err(
-                    path,
-                    format!(
-                        "line {}: angle_deg {} is not above {} on line {}: the angles must be strictly increasing",
-                        lines[k + 1],
-                        w[1][0],
-                        w[0][0],
-                        lines[k]
-                    ),
-                ));
-            }
-        }
+        first_column_increasing(path, &header, &rows, &lines)?;
         let col = |name: &str| header.iter().position(|h| h == name);
         let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
         let mut columns = Vec::new();

@@ -112,3 +112,24 @@ fn lines_after_comments_and_blank_lines_are_counted_as_an_editor_counts_them() {
         "{err}"
     );
 }
+
+#[test]
+fn a_repeated_angle_in_an_orbit_table_is_named_in_degrees_with_its_line() {
+    // until 24 December: "abscissa not strictly increasing at data row 11" in radians
+    let dir = common::fixture();
+    let table = dir.path().join("areas/orbit_60.csv");
+    let mut lines: Vec<String> = std::fs::read_to_string(&table)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    lines[10] = lines[9].clone();
+    let angle: f64 = lines[9].split(',').next().unwrap().parse().unwrap();
+    std::fs::write(&table, lines.join("\n") + "\n").unwrap();
+    let err = hydrosteer_sim::orbit_table::OrbitTable::read(&table)
+        .map(|_| ())
+        .expect_err("the edited table was accepted")
+        .to_string();
+    let want = format!("line 11: angle_deg {angle} is not above {angle} on line 10");
+    assert!(err.contains("orbit_60.csv") && err.contains(&want), "{err}");
+}

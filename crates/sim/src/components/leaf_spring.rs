@@ -14,7 +14,7 @@ use std::path::Path;
 use crate::error::SimError;
 use crate::real::Real;
 use crate::table::Table1;
-use crate::valve_table::{NumericCsv, read_numeric_csv};
+use crate::valve_table::{NumericCsv, first_column_increasing, read_numeric_csv};
 
 /// Tabulated spring characteristic (angle in rad, torque in N·m).
 #[derive(Debug, Clone)]
@@ -38,13 +38,18 @@ impl LeafSpring {
 
     /// Read `angle_deg, torque_Nm`.
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let NumericCsv { header, rows, .. } = read_numeric_csv(path)?;
+        let NumericCsv {
+            header,
+            rows,
+            lines,
+        } = read_numeric_csv(path)?;
         if header != ["angle_deg", "torque_Nm"] {
             return Err(SimError::Table {
                 path: path.to_path_buf(),
                 message: format!("columns must be `angle_deg, torque_Nm`, found {header:?}"),
             });
         }
+        first_column_increasing(path, &header, &rows, &lines)?;
         let angle: Vec<f64> = rows.iter().map(|r| r[0].to_radians()).collect();
         let torque = rows.iter().map(|r| r[1]).collect();
         if angle[0] > -1f64.to_radians() || angle[angle.len() - 1] < 1f64.to_radians() {
