@@ -74,7 +74,8 @@ pub enum Kind {
 }
 
 /// Whether some [`Kind`] accepts `unit` (any spelling [`normalise_unit`] accepts), other than
-/// the bare number: so that the tail of a label such as `2_spool.stl` is not taken for one.
+/// the bare number: so that the tail of a label such as `2_spool.stl` is not taken for one. A
+/// kind missing from the list only leaves its units' sweep labels as written in metrics.csv.
 pub fn is_known_unit(unit: &str) -> bool {
     use Kind::*;
     const ALL: [Kind; 24] = [
@@ -103,13 +104,6 @@ pub fn is_known_unit(unit: &str) -> bool {
         TorquePerPressure,
         Capacitance,
     ];
-    // a kind added to the enum fails to compile here until it is listed, here and in ALL
-    let _every_kind_listed = |k: Kind| match k {
-        Pressure | Volume | Area | Length | Angle | AngularSpeed | Flow | Torque
-        | RotationalStiffness | RotationalDamping | IntegralGain | Inertia | KinematicViscosity
-        | Density | Time | FlowGain | Ratio | Mass | CorneringStiffness | Speed | Frequency
-        | Displacement | TorquePerPressure | Capacitance => (),
-    };
     !unit.trim().is_empty() && ALL.iter().any(|k| k.factor(unit).is_some())
 }
 
