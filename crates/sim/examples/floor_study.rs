@@ -201,15 +201,17 @@ fn main() {
             tq_meas.push(r6(d.driver_torque + o.torque_noise * gt));
         }
         if o.angle_noise == 0.001 && o.torque_noise == 0.01 {
-            // the library's generator on the same case, for a check
+            // the library's generator on the same case, for a check: the whole spec, so that
+            // this run keeps its index k and with it the generator's noise draw (a spec of this
+            // relief alone would draw run 0's noise, a difference of √2 × the noise that is not
+            // the integration's)
             use hydrosteer_sim::measurement::channel::Channel;
-            let mut one = spec.clone();
-            one.reliefs = vec![relief];
-            let g =
-                hydrosteer_sim::measurement::synthetic_campaign::generate(&rig, &truth, &one, None)
-                    .unwrap();
-            let ga = g[0].data.get(Channel::SwAngle).unwrap();
-            let gt = g[0].data.get(Channel::SwTorque).unwrap();
+            let g = hydrosteer_sim::measurement::synthetic_campaign::generate(
+                &rig, &truth, &spec, None,
+            )
+            .unwrap();
+            let ga = g[k].data.get(Channel::SwAngle).unwrap();
+            let gt = g[k].data.get(Channel::SwTorque).unwrap();
             let (da, _) = rms(ga.iter().zip(&ang_meas).map(|(a, b)| a - b));
             let (dt_, _) = rms(gt.iter().zip(&tq_meas).map(|(a, b)| a - b));
             eprintln!("generate vs this: angle {da:.2e} deg, torque {dt_:.2e} N·m");

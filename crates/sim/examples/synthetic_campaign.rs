@@ -6,7 +6,15 @@
 //! cargo run --release -p hydrosteer-sim --example synthetic_campaign -- \
 //!     sim/campaigns/synthetic 42 spring_asymmetry [more effects...]
 //! ```
-//! The truth (effect parameters) is printed, not written into the campaign.
+//! The truth (effect parameters) is printed, not written into the campaign. With
+//! `--setpoint`, each rig run also logs the rig motor's set point (`sw_setpoint_deg`), which
+//! then drives the model through its actuator (docs/measurement.md); the shipped
+//! `sim/campaigns/setpoint` is
+//!
+//! ```sh
+//! cargo run --release -p hydrosteer-sim --example synthetic_campaign -- \
+//!     sim/campaigns/setpoint 7 pressure_friction --setpoint
+//! ```
 //!
 //! With `--road`, a road campaign instead: the shipped tractor (sim/models/tractor.toml) with
 //! the hidden effects in its steering unit, under its PID driver, on the paper's 75° / 0.2 Hz
@@ -28,9 +36,10 @@ use hydrosteer_sim::rig::Rig;
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let road = args.iter().any(|a| a == "--road");
-    args.retain(|a| a != "--road");
+    let setpoint = args.iter().any(|a| a == "--setpoint");
+    args.retain(|a| a != "--road" && a != "--setpoint");
     if args.len() < 2 {
-        eprintln!("usage: synthetic_campaign OUT_DIR SEED [EFFECT...] [--road]");
+        eprintln!("usage: synthetic_campaign OUT_DIR SEED [EFFECT...] [--road | --setpoint]");
         std::process::exit(2);
     }
     let out = Path::new(&args[0]);
@@ -56,6 +65,10 @@ fn main() {
         let (truth, set) = hidden_effects(&rig.model, &effects, seed)?;
         let mut spec = Spec::short(seed);
         spec.speeds.truncate(1);
+        if setpoint {
+            spec.channels
+                .push(hydrosteer_sim::measurement::channel::Channel::SwSetpoint);
+        }
         let runs = generate(&rig, &truth, &spec, None).map_err(|e| e.to_string())?;
         std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
         let rig_rel = pathdiff(&rig_path, out);
@@ -63,7 +76,14 @@ fn main() {
             out,
             &rig_rel,
             &runs,
-            &format!("synthetic: short-stroke rig, hidden effects from seed {seed}"),
+            &format!(
+                "synthetic: short-stroke rig, hidden effects from seed {seed}{}",
+                if setpoint {
+                    ", the rig motor's set point logged"
+                } else {
+                    ""
+                }
+            ),
             &[],
         )
         .map_err(|e| e.to_string())?;

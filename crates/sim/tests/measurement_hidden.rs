@@ -70,6 +70,14 @@ fn quick(seed: u64) -> Spec {
 /// Least imprint of a hidden effect on the test campaign, in torque noises.
 const IMPRINT_NOISES: f64 = 10.0;
 
+/// [`quick`] with the rig motor's set point logged beside the measured angle: the model is
+/// then driven by it through its actuator, as the truth was.
+fn quick_with_setpoint(seed: u64) -> Spec {
+    let mut spec = quick(seed);
+    spec.channels.push(Channel::SwSetpoint);
+    spec
+}
+
 fn hidden(
     rig: &Rig,
     effects: &[&str],
@@ -78,6 +86,27 @@ fn hidden(
     perturb: Option<&Perturb>,
 ) -> Outcome {
     let spec = quick(seed);
+    hidden_in(
+        rig,
+        effects,
+        seed,
+        do_fit,
+        perturb,
+        spec,
+        DiagnoseOptions::default(),
+    )
+}
+
+/// [`hidden`] on the campaign of `spec`, diagnosed with `dopts`.
+fn hidden_in(
+    rig: &Rig,
+    effects: &[&str],
+    seed: u64,
+    do_fit: bool,
+    perturb: Option<&Perturb>,
+    spec: Spec,
+    dopts: DiagnoseOptions,
+) -> Outcome {
     // magnitudes drawn from the seed, raised where needed to an imprint of 10× the torque
     // noise: a 5× cut to 1.5× the noise needs more than 7.5× (detectable_effects)
     let (truth, set, imprint) = if effects.is_empty() {
@@ -100,7 +129,7 @@ fn hidden(
     );
     let (c, _dir) = campaign(rig, &truth, &spec, perturb);
     let t = std::time::Instant::now();
-    let d = diagnose(&c, &rig.model, DiagnoseOptions::default()).unwrap();
+    let d = diagnose(&c, &rig.model, dopts).unwrap();
     println!(
         "hidden {set:?}: diagnose {:.1} s: named {:?} ({}), {}",
         t.elapsed().as_secs_f64(),
@@ -216,8 +245,39 @@ fn passes(tag: &str, o: &Outcome, effects: &[&str]) -> bool {
 }
 
 #[test]
-#[ignore = "sweep over the whole library, 3 of 8 fail (about 85 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC, again 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise, and 2026-12-21 19:38 UTC with the affine baseline (83 s, was 128 s; the same outcomes to the last digit but two); pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0337 N·m (below the true model's own floor on that campaign, 0.0361: spool-sleeve friction chatter at 150 bar); stiction named (medium) since 2026-12-21 22:05 UTC (its refit removes 46 % of the residual above the noise in the mean-value search, 76 % judged again on the model as given) but the fit with it reaches 0.0270, at the truth's own 0.0279 (0.0881 -> 0.0270, 3.3×; run again 2026-12-23 19:50 UTC: 0.0881 -> 0.0266, the other seven as before, still 5 of 8; 2026-12-24 09:40 UTC with the fit's second start, 180 s: 5 of 8, pressure_friction 0.0336, stiction 0.0267, compliance 0.0137, the others as before); not named: flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit; since 2026-12-23 the diagnosis says these runs cannot show it: probed at its bound, 94 % absorbed, 0.34× the noise left): cargo test --release --test measurement_hidden -- --ignored"]
+#[ignore = "sweep over the whole library, 3 of 8 fail (about 85 s; HYDROSTEER_EFFECTS=a,b runs only those effects): measured 2026-12-19 17:55 UTC, again 2026-12-21 16:58 UTC with magnitudes raised to an imprint of 10× the noise, and 2026-12-21 19:38 UTC with the affine baseline (83 s, was 128 s; the same outcomes to the last digit but two); pass: spring_asymmetry (0.6517 -> 0.0133 N·m), viscous_drag (0.1047 -> 0.0138), leakage (0.1444 -> 0.0132), compliance (0.3261 -> 0.0135), backlash (0.1000 -> 0.0127); fail the 1.5× noise: pressure_friction 0.0337 N·m (below the true model's own floor on that campaign, 0.0361: at 150 bar the column's 25 Hz motion under the rig's PID, which the angle-driven model cannot know, through the spool-sleeve friction; with the rig's set point logged every effect passes, every_effect_of_the_library_with_the_rigs_set_point); stiction named (medium) since 2026-12-21 22:05 UTC (its refit removes 46 % of the residual above the noise in the mean-value search, 76 % judged again on the model as given) but the fit with it reaches 0.0270, at the truth's own 0.0279 (0.0881 -> 0.0270, 3.3×; run again 2026-12-23 19:50 UTC: 0.0881 -> 0.0266, the other seven as before, still 5 of 8; 2026-12-24 09:40 UTC with the fit's second start, 180 s: 5 of 8, pressure_friction 0.0336, stiction 0.0267, compliance 0.0137, the others as before); not named: flow_torque (3.2× the noise at its upper bound, absorbed by the baseline fit; since 2026-12-23 the diagnosis says these runs cannot show it: probed at its bound, 94 % absorbed, 0.34× the noise left): cargo test --release --test measurement_hidden -- --ignored"]
 fn every_effect_of_the_library() {
+    library_sweep(|_, _, s| quick(s));
+}
+
+#[test]
+#[ignore = "sweep over the whole library with the rig motor's set point logged, about 4 min (HYDROSTEER_EFFECTS=a,b runs only those effects); all 8 pass, measured 2026-12-24 13:10 UTC with the first effect refitted on before a second round (before it, at 12:45 UTC, the same torques, pressure_friction medium and compliance named with viscous_drag): spring_asymmetry 0.6514 -> 0.0098 N·m (high), pressure_friction 0.3144 -> 0.0106 (high), stiction 0.1076 -> 0.0113 (medium), viscous_drag 0.1049 -> 0.0097 (high), leakage 0.1456 -> 0.0098 (high), compliance 0.3372 -> 0.0098 (high, alone), backlash 0.1031 -> 0.0101 (high); flow_torque, 3.2× the noise at its bound on the quick campaign, on the short campaign's four runs (50 rpm too, 8.1×): 0.1113 -> 0.0146 (high)"]
+fn every_effect_of_the_library_with_the_rigs_set_point() {
+    library_sweep(showing_with_setpoint);
+}
+
+/// The quick campaign with the set point, or, for an effect that it cannot show at
+/// [`IMPRINT_NOISES`] within the effect's bounds, the short campaign's four runs (50 rpm
+/// too, where the flow is five times as large), also with the set point.
+fn showing_with_setpoint(rig: &Rig, effect: &str, seed: u64) -> Spec {
+    let spec = quick_with_setpoint(seed);
+    let target = IMPRINT_NOISES * spec.noise.torque_nm;
+    let d = detectable_effects(rig, &rig.model, &[effect], seed, &spec, target).unwrap();
+    if d.imprint_nm >= target {
+        return spec;
+    }
+    let mut short = Spec::short(seed);
+    short.channels.push(Channel::SwSetpoint);
+    println!(
+        "{effect}: imprint {:.4} N·m on the quick campaign at its bounds, below {target} N·m: the short campaign's four runs",
+        d.imprint_nm
+    );
+    short
+}
+
+/// Each effect of the library hidden alone (seed + its index) in the campaign `spec` gives
+/// it, diagnosed and fitted; fails listing those that do not pass.
+fn library_sweep(spec: impl Fn(&Rig, &str, u64) -> Spec) {
     let rig = rig();
     let mut failures = Vec::new();
     // HYDROSTEER_EFFECTS=a,b runs only those (same seeds as in the whole sweep)
@@ -229,7 +289,16 @@ fn every_effect_of_the_library() {
         {
             continue;
         }
-        let o = hidden(&rig, &[e], seed() + k as u64, true, None);
+        let s = seed() + k as u64;
+        let o = hidden_in(
+            &rig,
+            &[e],
+            s,
+            true,
+            None,
+            spec(&rig, e, s),
+            DiagnoseOptions::default(),
+        );
         if !passes("SWEEP", &o, &[e]) {
             failures.push(e.to_string());
         }
@@ -360,10 +429,35 @@ fn hidden_pair(effects: &[&str], do_fit: bool) -> Outcome {
 }
 
 #[test]
-#[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations), and 20:05 UTC with the staged multi-effect fit (203 evaluations, 0.0354 N·m); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (spool-sleeve friction chatter at 150 bar: examples/floor_study.rs effects=spring_asymmetry,pressure_friction)"]
+#[ignore = "fails and slow, measured 2026-12-21 17:00 UTC: diagnose 9.7 s, fit 15.2 s (166 evaluations), and 20:05 UTC with the staged multi-effect fit (203 evaluations, 0.0354 N·m); spring_asymmetry and pressure_friction both named (high), torque RMS 0.3621 -> 0.0355 N·m (10.2×) is 3.55× the 0.01 noise (limit 1.5×), below the true model's own floor on this campaign, 3.83× (the column's fast motion at 150 bar through the spool-sleeve friction: examples/floor_study.rs effects=spring_asymmetry,pressure_friction; with the rig's set point logged the pair passes, two_hidden_effects_with_the_rigs_set_point_are_named_and_fitted)"]
 fn two_hidden_effects_are_both_named() {
     let effects = ["spring_asymmetry", "pressure_friction"];
     check_named_and_fitted(&hidden_pair(&effects, true), &effects);
+}
+
+/// The same pair with the rig motor's set point logged: the model is driven as the truth was,
+/// and the friction's response to the column's fast motion, which the angle-driven model
+/// cannot know, is simulated. Searched with the model as given (`--search-orbit as-model`):
+/// driven so, the column moves under the commutation torques, which the mean-value search
+/// leaves out, and there pressure friction explained 10.8 % of what spring asymmetry left.
+#[test]
+fn two_hidden_effects_with_the_rigs_set_point_are_named_and_fitted() {
+    let effects = ["spring_asymmetry", "pressure_friction"];
+    let s = seed() + 1;
+    let dopts = DiagnoseOptions {
+        search_orbit: None,
+        ..DiagnoseOptions::default()
+    };
+    let o = hidden_in(
+        &rig(),
+        &effects,
+        s,
+        true,
+        None,
+        quick_with_setpoint(s),
+        dopts,
+    );
+    check_named_and_fitted(&o, &effects);
 }
 
 // Measured 2026-12-21 16:40 UTC: 26 s (diagnose 10.1 s, fit 15.3 s, 172 evaluations); seed
@@ -432,12 +526,24 @@ fn two_hidden_effects_with_a_flow_effect_are_both_named_and_fitted() {
 #[test]
 #[ignore = "fails, measured 2026-12-19 01:30 UTC: the true model scores torque RMS 0.0164 N·m = 1.64× the noise (steady 0.0143, hold 0.0221, ramp 0.0271, reversal 0.0227; 2.28× before the truth was integrated at rtol 1e-6 and J·α kept out of the low-pass); what is left is the true torque above the 35 Hz cut-off (0.0093 N·m, 3/4 of it within 30 ms of the profile corners) and the angle noise through J·α (examples/floor_study.rs); 1 s"]
 fn the_true_model_on_its_own_data_is_at_noise_level() {
+    true_model_on_its_own_data(quick(seed()), 1.2);
+}
+
+/// With the rig motor's set point logged, the model is driven as the truth was, by its
+/// actuator chasing the set point, and the true model's torque error is the noise's.
+#[test]
+fn the_true_model_driven_by_the_rigs_set_point_is_at_noise_level() {
+    true_model_on_its_own_data(quick_with_setpoint(seed()), 1.05);
+}
+
+/// The true model (the seed's hidden effect switched on) against its own campaign of `spec`:
+/// its torque RMS must be within `limit` × the noise.
+fn true_model_on_its_own_data(spec: Spec, limit: f64) {
     let rig = rig();
     let lib = library();
-    let s = seed();
+    let s = spec.seed;
     let effect = lib[(s % lib.len() as u64) as usize];
     let (truth, set) = hidden_effects(&rig.model, &[effect], s).unwrap();
-    let spec = quick(s);
     let (c, _dir) = campaign(&rig, &truth, &spec, None);
     let tight = hydrosteer_sim::measurement::fit::tightened(&c, FitOptions::default().solver_rtol);
     let cmp = hydrosteer_sim::measurement::compare::compare(&tight, &truth).unwrap();
@@ -456,8 +562,8 @@ fn the_true_model_on_its_own_data_is_at_noise_level() {
         overall / spec.noise.torque_nm
     );
     assert!(
-        overall <= 1.2 * spec.noise.torque_nm,
-        "true model torque RMS {overall:.4} N·m above 1.2× the noise {}",
+        overall <= limit * spec.noise.torque_nm,
+        "true model torque RMS {overall:.4} N·m above {limit}× the noise {}",
         spec.noise.torque_nm
     );
 }

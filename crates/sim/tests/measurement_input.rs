@@ -45,6 +45,55 @@ fn missing_values_are_errors_or_reported_masks() {
     );
 }
 
+/// With the rig motor's set point logged, the set point drives the model and the measured
+/// angle is an output like the torque; the set point, like the angle, cannot be masked, and
+/// has no noise to state.
+#[test]
+fn a_set_point_drives_the_model_and_the_angle_becomes_an_output() {
+    let head = "time_s,sw_angle_deg,sw_setpoint_deg\n";
+    let csv = format!("{head}0,0,0\n0.01,0.09,0.1\n0.02,0.19,0.2\n");
+    let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Error).unwrap();
+    assert_eq!(ts.drive(), Channel::SwSetpoint);
+    assert_eq!(ts.outputs(), vec![Channel::SwAngle]);
+    let csv = format!("{head}0,0,0\n0.01,0.09,\n0.02,0.19,0.2\n");
+    let e = err(&csv, Missing::Mask);
+    assert!(
+        e.contains("line 3, column 3 (`sw_setpoint_deg`)") && e.contains("cannot be masked"),
+        "{e}"
+    );
+    // without it the angle drives, as before
+    let ts = read_from(
+        format!("{HEAD}0,0,0.1,0\n0.01,0.1,0.2,1\n0.02,0.2,0.3,2\n").as_bytes(),
+        Path::new("runs/a.csv"),
+        Missing::Error,
+    )
+    .unwrap();
+    assert_eq!(ts.drive(), Channel::SwAngle);
+    assert!(!ts.outputs().contains(&Channel::SwAngle));
+
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("a.csv"),
+        format!("{head}0,0,0\n1,1,1\n2,2,2\n3,3,3\n"),
+    )
+    .unwrap();
+    let rig = common::repo().join("sim/campaigns/short_rig.toml");
+    let c = dir.path().join("c.toml");
+    std::fs::write(
+        &c,
+        format!(
+            "rig = {:?}\n[noise]\nsw_setpoint_deg = \"0.001 deg\"\n[[run]]\nname = \"a\"\ncsv = \"a.csv\"\nrelief = \"100 bar\"\n",
+            rig.to_string_lossy()
+        ),
+    )
+    .unwrap();
+    let e = Campaign::load(&c).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        e.contains("noise.sw_setpoint_deg") && e.contains("set point"),
+        "{e}"
+    );
+}
+
 #[test]
 fn unsorted_and_repeated_times_are_errors_with_the_line() {
     let e = err(

@@ -377,6 +377,23 @@ fn vehicle_runs_and_road_channels_are_checked_on_loading() {
         ),
     );
     assert!(e.contains("run[0].vehicle_speed"), "{e}");
+    // a rig motor's set point on a vehicle run
+    write(
+        d,
+        "road.csv",
+        "time_s,sw_angle_deg,sw_setpoint_deg,sw_torque_Nm\n0,0,0,0\n0.01,0.1,0.1,0.1\n0.02,0.2,0.2,0.1\n",
+    );
+    let e = load_error(
+        d,
+        &format!(
+            "tractor = \"{}\"\n{run}setup = \"vehicle\"\nvehicle_speed = \"30 km/h\"\n",
+            tractor.display()
+        ),
+    );
+    assert!(
+        e.contains("road.csv") && e.contains("sw_setpoint_deg") && e.contains("vehicle run"),
+        "{e}"
+    );
 }
 
 /// The shipped road run with its first sample's road-wheel angle (the last column) replaced

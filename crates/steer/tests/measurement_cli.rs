@@ -374,6 +374,42 @@ fn a_pressure_error_is_read_as_a_magnitude_and_no_split_rests_on_noise() {
     );
 }
 
+/// The shipped campaign that logs the rig motor's set point (hidden pressure friction, seed 7):
+/// `diagnose` names pressure friction alone, and `compare` reports the measured angle as an
+/// output, since the set point drives the model.
+#[test]
+fn on_the_set_point_campaign_the_angle_is_compared_and_pressure_friction_named_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let campaign = repo().join("sim/campaigns/setpoint/campaign.toml");
+    let out = dir.path().join("cmp");
+    let o = compare_baseline(&campaign, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(json.to_string().contains("sw_angle_deg"), "{json}");
+    assert!(!json.to_string().contains("sw_setpoint_deg"), "{json}");
+    let out = dir.path().join("diag");
+    let o = steer(&[
+        "diagnose",
+        campaign.to_str().unwrap(),
+        "--model",
+        repo().join("sim/models/baseline.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json["named"],
+        serde_json::json!(["pressure_friction"]),
+        "{err}"
+    );
+}
+
 #[test]
 fn a_reused_out_keeps_no_earlier_runs_or_plots() {
     let dir = tempfile::tempdir().unwrap();

@@ -411,6 +411,13 @@ impl Campaign {
                     si_in(q, Kind::Angle, f, &key, 0.0, 1.0)?.to_degrees()
                 }
                 Channel::SupplyFlow => si_in(q, Kind::Flow, f, &key, 0.0, 1e-2)? * 60_000.0,
+                Channel::SwSetpoint => {
+                    return Err(SimError::value(
+                        f,
+                        &key,
+                        "sw_setpoint_deg is the rig motor's set point, an input the model is driven by and not compared: it has no noise to state; drop the key",
+                    ));
+                }
             };
             if v <= 0.0 {
                 return Err(SimError::value(
@@ -467,6 +474,17 @@ impl Campaign {
                     path: data.path.clone(),
                     message: format!(
                         "column {c}: run {:?} is a rig run, and the rig has no road wheels; drop the column, or make the run setup = \"vehicle\"",
+                        r.name
+                    ),
+                });
+            }
+            if let Setup::Vehicle { .. } = setup
+                && let Some(c) = data.channels.keys().find(|c| c.rig_only())
+            {
+                return Err(SimError::Table {
+                    path: data.path.clone(),
+                    message: format!(
+                        "column {c}: run {:?} is a vehicle run, and a driver has no logged set point (the measured angle drives a road run); drop the column, or make the run a rig run",
                         r.name
                     ),
                 });

@@ -12,8 +12,14 @@ use crate::system::{Diagnostics, System, idx};
 /// A channel of a time series.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Channel {
-    /// Steering-wheel angle (deg); the input that drives the model.
+    /// Steering-wheel angle (deg); the input that drives the model, unless the run also has
+    /// the rig motor's set point ([`Channel::SwSetpoint`]), when it is an output.
     SwAngle,
+    /// The rig motor's set point for the steering-wheel angle (deg), as its controller logged
+    /// it. When present it drives the model through the model's actuator
+    /// ([`crate::system::ColumnDrive::Pid`], the `[driver]` gains standing for the rig
+    /// motor's loop), and the measured angle is compared like any output.
+    SwSetpoint,
     /// Steering-wheel (driver) torque (N·m).
     SwTorque,
     /// Pressure of a node of the unit (bar), by node name (P, LS, LG, RG, L, R).
@@ -57,6 +63,7 @@ const NODE_NAMES: [(Node, &str); 6] = [
 pub fn known_columns() -> Vec<String> {
     let mut v = vec![
         "sw_angle_deg".to_string(),
+        "sw_setpoint_deg".to_string(),
         "sw_torque_Nm".to_string(),
         "valve_angle_deg".to_string(),
         "q_supply_L_min".to_string(),
@@ -87,6 +94,7 @@ impl Channel {
     pub fn column(&self) -> String {
         match self {
             Channel::SwAngle => "sw_angle_deg".into(),
+            Channel::SwSetpoint => "sw_setpoint_deg".into(),
             Channel::SwTorque => "sw_torque_Nm".into(),
             Channel::Pressure(n) => format!("p_{}_bar", node_name(*n)),
             Channel::ValveAngle => "valve_angle_deg".into(),
@@ -100,9 +108,11 @@ impl Channel {
     /// same sign both ways.
     pub fn signed_by_direction(&self) -> bool {
         match self {
-            Channel::SwAngle | Channel::SwTorque | Channel::ValveAngle | Channel::WheelAngle => {
-                true
-            }
+            Channel::SwAngle
+            | Channel::SwSetpoint
+            | Channel::SwTorque
+            | Channel::ValveAngle
+            | Channel::WheelAngle => true,
             Channel::Pressure(_) | Channel::SupplyFlow => false,
         }
     }
@@ -110,7 +120,9 @@ impl Channel {
     /// Unit as written in the column name, for reports.
     pub fn unit(&self) -> &'static str {
         match self {
-            Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => "deg",
+            Channel::SwAngle | Channel::SwSetpoint | Channel::ValveAngle | Channel::WheelAngle => {
+                "deg"
+            }
             Channel::SwTorque => "N·m",
             Channel::Pressure(_) => "bar",
             Channel::SupplyFlow => "L/min",
@@ -122,6 +134,7 @@ impl Channel {
         let name = name.trim();
         let all = [
             Channel::SwAngle,
+            Channel::SwSetpoint,
             Channel::SwTorque,
             Channel::ValveAngle,
             Channel::SupplyFlow,
@@ -160,12 +173,19 @@ impl Channel {
         matches!(self, Channel::WheelAngle)
     }
 
-    /// The simulated value of this channel, in the column's unit (NaN for a vehicle channel
-    /// of a rig system, which campaigns refuse on loading).
-    pub fn simulated(&self, system: &System, x: &[f64], d: &Diagnostics) -> f64 {
+    /// Whether the channel is measured on the rig only (a driver has no logged set point).
+    pub fn rig_only(&self) -> bool {
+        matches!(self, Channel::SwSetpoint)
+    }
+
+    /// The simulated value of this channel at time `t` (s), in the column's unit (NaN for a
+    /// vehicle channel of a rig system, which campaigns refuse on loading). The set point is
+    /// the system's command.
+    pub fn simulated(&self, system: &System, t: f64, x: &[f64], d: &Diagnostics) -> f64 {
         let tank = system.model.tank.pressure;
         match self {
             Channel::SwAngle => x[idx::COLUMN_ANGLE].to_degrees(),
+            Channel::SwSetpoint => system.command(t).0.to_degrees(),
             Channel::SwTorque => d.driver_torque,
             Channel::Pressure(n) => (x[idx::PRESSURES + n.state_index()] - tank) / 1e5,
             Channel::ValveAngle => d.valve_angle.to_degrees(),

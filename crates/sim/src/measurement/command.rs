@@ -37,6 +37,14 @@ pub struct Smoothing {
     pub cutoff: f64,
 }
 
+impl Smoothing {
+    /// No smoothing: the samples as given, for a noiseless signal such as a rig motor's logged
+    /// set point.
+    pub const NONE: Smoothing = Smoothing {
+        cutoff: f64::INFINITY,
+    };
+}
+
 impl Default for Smoothing {
     fn default() -> Self {
         Self { cutoff: 35.0 }
@@ -47,7 +55,7 @@ impl Default for Smoothing {
 pub fn smooth(time: &[f64], angle_deg: &[f64], s: Smoothing) -> Vec<(f64, f64)> {
     let n = time.len();
     let y: Vec<f64> = angle_deg.iter().map(|a| a.to_radians()).collect();
-    let z = if n >= 4 {
+    let z = if n >= 4 && s.cutoff.is_finite() {
         whittaker(time, &y, (std::f64::consts::TAU * s.cutoff).powi(-6))
     } else {
         y.clone()
@@ -215,6 +223,23 @@ mod tests {
                 acc.to_degrees()
             );
         }
+    }
+
+    /// Without smoothing (a logged set point) the samples are kept to the bit, noise and all,
+    /// and the command passes through the mid-points of successive samples.
+    #[test]
+    fn no_smoothing_keeps_every_sample() {
+        use crate::measurement::synthetic_campaign::Rng;
+        let mut rng = Rng::new(5);
+        let time: Vec<f64> = (0..200).map(|k| k as f64 * 0.002).collect();
+        let deg: Vec<f64> = time.iter().map(|t| 30.0 * t + 0.01 * rng.gauss()).collect();
+        let (p, sm) = command(&time, &deg, Smoothing::NONE);
+        for k in 0..time.len() {
+            assert_eq!(sm[k].0, deg[k].to_radians(), "{k}");
+        }
+        let mid = 0.5 * (time[50] + time[51]);
+        let expected = 0.5 * (deg[50] + deg[51]).to_radians();
+        assert!((p.command(mid).0 - expected).abs() < 1e-12);
     }
 
     /// Non-uniform sample times: a quadratic still passes the smoother unchanged.

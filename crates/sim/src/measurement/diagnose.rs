@@ -24,7 +24,9 @@
 //! (nothing to explain, a second round, the confidence) is taken on the model as given. When
 //! the first named effect scores more than 2× worse on the model as given than in the search,
 //! it is refitted in the search re-anchored there, and re-anchored again, before the second
-//! round ([`DiagnoseOptions::reanchor_refits`]). A best candidate that falls short of
+//! round ([`DiagnoseOptions::reanchor_refits`]); and whenever a second round is due, the first
+//! effect is first refitted on, so that the second round is not credited with finishing its
+//! refit. A best candidate that falls short of
 //! explaining in the search but removes at least a quarter of the residual above the noise is
 //! judged again at its refitted values on the model as given (one evaluation), since the
 //! search's model may carry it less well than the model does (a hidden stiction).
@@ -988,6 +990,41 @@ pub fn diagnose(
                     (chi2_1, evaluator2, r_best, best_model) = (chi2_new, ev_new, r_new, m_new);
                     refined = true;
                 }
+            }
+            // A candidate's refit stops after `refit_iterations`, and what it leaves is the
+            // second round's target: a second candidate, whose refit moves the first effect's
+            // parameters too, would be credited with finishing the first one's refit (a hidden
+            // pressure friction driven by the rig's set point left χ²/n 4.69 after its refit,
+            // and compliance "explained" 75 % of that). So the first effect and the baseline are
+            // refitted on for as many iterations more, and kept if that lowers χ²/n as given by
+            // more than 10 %, up to `reanchor_refits` times: what is left is then the second
+            // round's.
+            for _ in 0..opts.reanchor_refits {
+                if chi2_1 <= opts.second_round_chi2 {
+                    break;
+                }
+                let fam = Family {
+                    evaluator: &evaluator2,
+                    model: &best_model,
+                    params: parameters::baseline_and_effects(&best_model),
+                };
+                let mut lsq_opts = opts.fit.lsq;
+                lsq_opts.max_iterations = opts.refit_iterations;
+                let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
+                if chi2(&sol.residual) >= 0.9 * chi2(&r_best) {
+                    break;
+                }
+                let m_new = fam.model_at(&sol.z)?;
+                let (chi2_new, ev_new, r_new) = anchored(&evaluator2, &m_new, model, sol.residual)?;
+                reasons.push(format!(
+                    "{} refitted on before a second effect is sought: χ²/n as given {chi2_1:.2} → {chi2_new:.2}",
+                    best.name
+                ));
+                if chi2_new >= 0.9 * chi2_1 {
+                    break;
+                }
+                (chi2_1, evaluator2, r_best, best_model) = (chi2_new, ev_new, r_new, m_new);
+                refined = true;
             }
             chi2_named = chi2_1;
             if refined {

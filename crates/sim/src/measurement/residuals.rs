@@ -135,6 +135,8 @@ impl<'a> Evaluator<'a> {
                 Channel::Pressure(_) => 1e-2,
                 Channel::SwAngle | Channel::ValveAngle | Channel::WheelAngle => 1e-3,
                 Channel::SupplyFlow => 1e-2,
+                // an input, never among the outputs
+                Channel::SwSetpoint => 1e-3,
             };
             noise.insert(c, v[v.len() / 2].max(floor));
             noise_source.insert(c, "estimated");
@@ -234,9 +236,13 @@ impl<'a> Evaluator<'a> {
     /// column's friction against the housing, a function of the commanded speed alone, enters
     /// only the driver torque, T = … + T_C·tanh(ω/ω_C) + c·ω + (breakaway − T_C, held fixed)
     /// terms, and none of the states; the low-pass on the torque is linear. A summary row is
-    /// a rig run under the PID driver, where the friction moves the column.
+    /// a rig run under the PID driver, where the friction moves the column, and so is a run
+    /// driven by its rig motor's set point.
     pub fn baseline_is_affine(&self) -> bool {
-        self.items.iter().all(|i| matches!(i, Item::Run(_)))
+        self.items.iter().all(|i| match i {
+            Item::Run(r) => self.commands[r].drive == crate::system::ColumnDrive::Prescribed,
+            Item::Row(..) => false,
+        })
     }
 
     /// The learnt residual column of baseline parameter `key` per unit of it (SI), for a

@@ -50,18 +50,35 @@ fn with_supply(model: &Model, flow: Option<f64>) -> Model {
 /// a run's cost).
 #[derive(Debug, Clone)]
 pub struct RunCommand {
-    /// The command profile through the smoothed angle.
+    /// The command profile through the smoothed angle (or through the set point).
     pub profile: Profile,
     /// Smoothed (angle rad, speed rad/s) at every measured sample.
     pub smoothed: Vec<(f64, f64)>,
+    /// How the command moves the column: the measured angle kinematically
+    /// ([`ColumnDrive::Prescribed`]), or the rig motor's logged set point through the model's
+    /// actuator ([`ColumnDrive::Pid`]).
+    pub drive: ColumnDrive,
 }
 
 impl RunCommand {
-    /// The command of `run`'s measured angle.
+    /// The command of `run`: its rig motor's set point if it logged one, taken as it is
+    /// (a controller's set point has no sensor noise), otherwise its measured angle, smoothed.
     pub fn of(run: &Run) -> Self {
-        let angle = run.data.get(Channel::SwAngle).expect("checked on reading");
-        let (profile, smoothed) = command(&run.data.time, angle, Smoothing::default());
-        Self { profile, smoothed }
+        let (channel, smoothing, drive) = match run.data.drive() {
+            Channel::SwSetpoint => (Channel::SwSetpoint, Smoothing::NONE, ColumnDrive::Pid),
+            _ => (
+                Channel::SwAngle,
+                Smoothing::default(),
+                ColumnDrive::Prescribed,
+            ),
+        };
+        let angle = run.data.get(channel).expect("checked on reading");
+        let (profile, smoothed) = command(&run.data.time, angle, smoothing);
+        Self {
+            profile,
+            smoothed,
+            drive,
+        }
     }
 }
 
@@ -111,8 +128,9 @@ pub fn run_system(
     };
     // the measured angle is the column's angle: the model is driven by it kinematically and
     // its torque is what the rig motor (or the driver) must apply (no model actuator chasing
-    // the measurement)
-    system.drive = ColumnDrive::Prescribed;
+    // the measurement); with the rig motor's set point, the model's actuator chases that as
+    // the rig motor did, and its torque is the motor's
+    system.drive = command.drive;
     Ok(system)
 }
 
@@ -235,9 +253,11 @@ pub fn simulate_run_with(
     let time: Vec<f64> = run.data.time.iter().map(|t| t - t0).collect();
     let outputs = run.data.outputs();
     let smoothing = Smoothing::default();
-    // the torque is low-passed over a window around each sample asked for; the other channels
-    // are needed at the samples only
-    let segments = if outputs.contains(&Channel::SwTorque) {
+    // under a prescribed motion the torque is low-passed over a window around each sample
+    // asked for (below); the other channels, and the torque of the actuator chasing a set
+    // point, are needed at the samples only
+    let low_passed = command.drive == ColumnDrive::Prescribed;
+    let segments = if low_passed && outputs.contains(&Channel::SwTorque) {
         windows(
             &time,
             samples,
@@ -316,7 +336,7 @@ pub fn simulate_run_with(
             let (x, t) = (&states[at(k)], time[k]);
             let d = system.diagnostics(x, t);
             for (c, v) in channels.iter_mut() {
-                v.push(c.simulated(&system, x, &d));
+                v.push(c.simulated(&system, t, x, &d));
             }
         }
     }
@@ -337,7 +357,15 @@ pub fn simulate_run_with(
     // 20261213, truth integrated at rtol 1e-6, model at 1e-4: torque RMS 1.76× the noise with
     // J·α filtered twice, 1.59× once; 35 Hz stays the best cut-off for it: 1.80× at 30 Hz,
     // 1.62× at 40, 1.75× at 45, 1.96× at 50. Filtering twice is best at 45–50 Hz, 1.63×.)
-    if outputs.contains(&Channel::SwTorque) {
+    if !low_passed && outputs.contains(&Channel::SwTorque) {
+        // the actuator's torque is the rig motor's own, what its sensor reads: no band to
+        // keep it in, the column's motion under the spool's transients is simulated
+        let torque = samples
+            .iter()
+            .map(|&k| system.driver_torque(&states[at(k)], time[k]))
+            .collect();
+        channels.insert(Channel::SwTorque, torque);
+    } else if outputs.contains(&Channel::SwTorque) {
         let inertia = system.model.column.inertia;
         let mut torque = Vec::with_capacity(samples.len());
         let mut wanted = samples.iter().peekable();

@@ -342,12 +342,20 @@ pub fn generate(
             }
             for (t, x) in times.iter().zip(&states) {
                 let d = system.diagnostics(x, *t);
-                let angle = Channel::SwAngle.simulated(&system, x, &d);
+                let angle = Channel::SwAngle.simulated(&system, *t, x, &d);
                 for c in &all {
+                    if *c == Channel::SwSetpoint {
+                        // the rig motor controller's own set point, logged as it is: no
+                        // sensor, no noise (and no draw, so the other channels' noise is
+                        // that of the same campaign without it)
+                        let v = c.simulated(&system, *t, x, &d);
+                        channels.get_mut(c).unwrap().push(v);
+                        continue;
+                    }
                     // every channel is what the rig's sensors would read, the angle included:
                     // the truth's PID stands in for the rig motor, and its tracking lag is
                     // part of the motion the model is then driven by
-                    let mut v = c.simulated(&system, x, &d);
+                    let mut v = c.simulated(&system, *t, x, &d);
                     if let Some(f) = perturb {
                         v = f(*t, angle, *c, v);
                     }
@@ -357,6 +365,7 @@ pub fn generate(
                         Channel::SwTorque => spec.noise.torque_nm,
                         Channel::Pressure(_) => spec.noise.pressure_bar,
                         Channel::SupplyFlow => 0.05,
+                        Channel::SwSetpoint => unreachable!("logged without noise above"),
                     };
                     channels.get_mut(c).unwrap().push(v + sigma * rng.gauss());
                 }
@@ -456,6 +465,13 @@ pub fn generate_road(
             Channel::SwTorque => noise.torque_nm,
             Channel::Pressure(_) => noise.pressure_bar,
             Channel::SupplyFlow => 0.05,
+            Channel::SwSetpoint => {
+                return Err(SimError::value(
+                    &manoeuvre.path,
+                    "channels",
+                    "sw_setpoint_deg is a rig motor's set point; a road run has none (its driver is not logged)",
+                ));
+            }
         };
         let values = column(&road_column(c))?
             .into_iter()

@@ -55,12 +55,23 @@ impl TimeSeries {
         self.channels.get(&c).map(Vec::as_slice)
     }
 
-    /// Output channels present (everything but the driving angle).
+    /// The channel that drives the model: the rig motor's set point if the run logged it,
+    /// otherwise the measured angle.
+    pub fn drive(&self) -> Channel {
+        if self.channels.contains_key(&Channel::SwSetpoint) {
+            Channel::SwSetpoint
+        } else {
+            Channel::SwAngle
+        }
+    }
+
+    /// Output channels present (everything but the driving one).
     pub fn outputs(&self) -> Vec<Channel> {
+        let drive = self.drive();
         self.channels
             .keys()
             .copied()
-            .filter(|c| *c != Channel::SwAngle)
+            .filter(|c| *c != drive)
             .collect()
     }
 }
@@ -251,7 +262,10 @@ pub fn read_from<R: std::io::Read>(
         for (slot, &(k, ch)) in values.iter_mut().zip(&cols) {
             match cell(k)? {
                 Some(v) => slot.push(v),
-                None if ch != Channel::SwAngle && missing == Missing::Mask => {
+                None if ch != Channel::SwAngle
+                    && ch != Channel::SwSetpoint
+                    && missing == Missing::Mask =>
+                {
                     masked.push(MaskedCell {
                         channel: ch,
                         line,
@@ -262,6 +276,8 @@ pub fn read_from<R: std::io::Read>(
                 None => {
                     let why = if ch == Channel::SwAngle {
                         "the steering-wheel angle drives the model and cannot be masked"
+                    } else if ch == Channel::SwSetpoint {
+                        "the rig motor's set point drives the model and cannot be masked"
                     } else {
                         "set `missing = \"mask\"` on the run to leave such samples out"
                     };
@@ -283,10 +299,16 @@ pub fn read_from<R: std::io::Read>(
             format!("{} data rows; a time series needs at least 3", time.len()),
         ));
     }
+    // with the rig motor's set point driving the model, the measured angle is an output
+    let drive = if cols.iter().any(|(_, c)| *c == Channel::SwSetpoint) {
+        Channel::SwSetpoint
+    } else {
+        Channel::SwAngle
+    };
     let outputs: Vec<(usize, Channel)> = cols
         .iter()
         .enumerate()
-        .filter(|(_, (_, c))| *c != Channel::SwAngle)
+        .filter(|(_, (_, c))| *c != drive)
         .map(|(slot, (_, c))| (slot, *c))
         .collect();
     if outputs.is_empty() {
@@ -296,7 +318,7 @@ pub fn read_from<R: std::io::Read>(
                 "line {hl}: no measured channel besides `time_s` and `sw_angle_deg`: nothing to compare the model with; add one of {}",
                 known_columns()
                     .into_iter()
-                    .filter(|c| c != "sw_angle_deg")
+                    .filter(|c| c != "sw_angle_deg" && c != "sw_setpoint_deg")
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
