@@ -566,6 +566,24 @@ fn true_model_on_its_own_data(spec: Spec, limit: f64) {
         "true model torque RMS {overall:.4} N·m above {limit}× the noise {}",
         spec.noise.torque_nm
     );
+    // driven by the set point, the measured angle is an output, and the true model's is the
+    // truth's to the encoder's noise and the integration: at the fits' rtol 1e-4 the model
+    // leaves 0.0004° of its own (measured: 1.07× the noise; 1.02× with the model at 1e-6)
+    if spec.channels.contains(&Channel::SwSetpoint) {
+        let limit = 1.1;
+        let angle = cmp
+            .errors
+            .iter()
+            .find(|e| e.channel == Channel::SwAngle && e.group == "all")
+            .expect("the angle is compared");
+        println!("true model angle RMS {:.5} deg", angle.rms);
+        assert!(
+            angle.rms <= limit * spec.noise.angle_deg,
+            "true model angle RMS {:.5}° above {limit}× the noise {}°",
+            angle.rms,
+            spec.noise.angle_deg
+        );
+    }
 }
 
 /// The torque's low-pass is computed over a window around each sample asked for: at every

@@ -61,6 +61,32 @@ fn a_set_point_drives_the_model_and_the_angle_becomes_an_output() {
         e.contains("line 3, column 3 (`sw_setpoint_deg`)") && e.contains("cannot be masked"),
         "{e}"
     );
+    // a set point in radians beside the angle in degrees, and one that moves faster than a
+    // rig turns, are named with the line and the column
+    let rows: String = (0..50)
+        .map(|k| {
+            let a = k as f64 * 0.6;
+            format!("{},{a},{}\n", k as f64 * 0.01, a.to_radians())
+        })
+        .collect();
+    let e = err(&format!("{head}{rows}"), Missing::Error);
+    assert!(
+        e.contains("line 51 (t = 0.49 s)")
+            && e.contains("`sw_setpoint_deg`")
+            && e.contains("in degrees"),
+        "{e}"
+    );
+    let rows: String = (0..50)
+        .map(|k| {
+            let a = k as f64 * 0.6;
+            format!("{},{a},{}\n", k as f64 * 0.002, a * 100.0)
+        })
+        .collect();
+    let e = err(&format!("{head}{rows}"), Missing::Error);
+    assert!(
+        e.contains("`sw_setpoint_deg` moves") && e.contains("rpm"),
+        "{e}"
+    );
     // without it the angle drives, as before
     let ts = read_from(
         format!("{HEAD}0,0,0.1,0\n0.01,0.1,0.2,1\n0.02,0.2,0.3,2\n").as_bytes(),

@@ -65,6 +65,7 @@ pub fn setups_json(campaign: &Campaign) -> serde_json::Value {
             "samples": r.data.time.len(),
             "duration_s": t1 - t0,
             "channels": r.data.outputs().iter().map(|c| c.column()).collect::<Vec<_>>(),
+            "driven_by": r.data.drive().column(),
             "held_out": r.held_out,
             "simulated_as": setup,
         })

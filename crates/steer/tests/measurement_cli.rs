@@ -387,8 +387,16 @@ fn on_the_set_point_campaign_the_angle_is_compared_and_pressure_friction_named_a
     assert!(o.status.success(), "{err}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert!(json.to_string().contains("sw_angle_deg"), "{json}");
-    assert!(!json.to_string().contains("sw_setpoint_deg"), "{json}");
+    for run in json["measurement"]["runs"].as_array().unwrap() {
+        let channels = run["channels"].as_array().unwrap();
+        assert!(channels.contains(&"sw_angle_deg".into()), "{run}");
+        assert!(!channels.contains(&"sw_setpoint_deg".into()), "{run}");
+        assert_eq!(run["driven_by"], "sw_setpoint_deg", "{run}");
+    }
+    assert!(
+        err.contains("[driver] gains"),
+        "warns of the rig loop: {err}"
+    );
     let out = dir.path().join("diag");
     let o = steer(&[
         "diagnose",

@@ -484,7 +484,7 @@ impl Campaign {
                 return Err(SimError::Table {
                     path: data.path.clone(),
                     message: format!(
-                        "column {c}: run {:?} is a vehicle run, and a driver has no logged set point (the measured angle drives a road run); drop the column, or make the run a rig run",
+                        "column {c}: run {:?} is a vehicle run, and a driver has no logged set point (the measured angle drives a road run); drop the column, or if it is a rig run, drop setup = \"vehicle\" and give its relief",
                         r.name
                     ),
                 });
@@ -605,8 +605,13 @@ impl Campaign {
 /// Nothing else in the data tells: the steering wheel has no fixed angle for straight ahead
 /// (the orbit's leakage moves it), and in a self-aligning return the cylinders' pressures are
 /// as low as going straight (0.3 bar apart at that cut, with the wheels at 1.7°).
+///
+/// And one warning for the runs driven by their rig motor's set point: the model's `[driver]`
+/// gains then stand for the rig motor's position loop, and nothing fits or checks them, while
+/// the measured angle, weighed by its 0.001° noise, tells any difference in that loop.
 fn start_warnings(runs: &[Run]) -> Vec<String> {
-    runs.iter()
+    let mut out: Vec<String> = runs
+        .iter()
         .filter(|r| {
             matches!(r.setup, Setup::Vehicle { .. }) && r.data.get(Channel::WheelAngle).is_none()
         })
@@ -617,7 +622,19 @@ fn start_warnings(runs: &[Run]) -> Vec<String> {
                 r.data.path.display()
             )
         })
-        .collect()
+        .collect();
+    let driven: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.data.drive() == Channel::SwSetpoint)
+        .map(|r| r.name.as_str())
+        .collect();
+    if !driven.is_empty() {
+        out.push(format!(
+            "run(s) {} are driven by their logged sw_setpoint_deg through the model's [driver] gains, which then stand for the rig motor's position loop and are not fitted: set them to the rig's, or a difference in that loop will be read as a missing effect",
+            driven.join(", ")
+        ));
+    }
+    out
 }
 
 /// A rig run or summary table in a campaign that names no rig file (`road`: the run states a

@@ -88,7 +88,8 @@ pub struct DiagnoseOptions {
     /// Search for a second effect when the first leaves χ²/n above this.
     pub second_round_chi2: f64,
     /// Refits of the first named effect in the search re-anchored on the model as given,
-    /// when the two disagree by more than 2× at its refit (see [`diagnose`]).
+    /// when the two disagree by more than 2× at its refit; and, when a second round is due,
+    /// refits of it on from there before that round (see [`diagnose`]).
     pub reanchor_refits: usize,
     /// Orbit model of the search (default `Some(OrbitModel::MeanValue)`: 6–7× cheaper
     /// evaluations, anchored on the model as given; `None`: as the model file says;
@@ -980,11 +981,13 @@ pub fn diagnose(
                     let m_new = fam.model_at(&sol.z)?;
                     let (chi2_new, ev_new, r_new) =
                         anchored(&evaluator2, &m_new, model, sol.residual)?;
+                    let kept = chi2_new < 0.9 * chi2_1;
                     reasons.push(format!(
-                        "{} refitted in the search anchored on the model as given: χ²/n as given {chi2_1:.2} → {chi2_new:.2}",
-                        best.name
+                        "{} refitted in the search anchored on the model as given: χ²/n as given {chi2_1:.2} → {chi2_new:.2}{}",
+                        best.name,
+                        if kept { "" } else { " (not kept)" }
                     ));
-                    if chi2_new >= 0.9 * chi2_1 {
+                    if !kept {
                         break;
                     }
                     (chi2_1, evaluator2, r_best, best_model) = (chi2_new, ev_new, r_new, m_new);
@@ -1012,15 +1015,23 @@ pub fn diagnose(
                 lsq_opts.max_iterations = opts.refit_iterations;
                 let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
                 if chi2(&sol.residual) >= 0.9 * chi2(&r_best) {
+                    reasons.push(format!(
+                        "{} refitted on before a second effect is sought: χ²/n {:.2} → {:.2} in the search, less than 10 % (not kept)",
+                        best.name,
+                        chi2(&r_best),
+                        chi2(&sol.residual)
+                    ));
                     break;
                 }
                 let m_new = fam.model_at(&sol.z)?;
                 let (chi2_new, ev_new, r_new) = anchored(&evaluator2, &m_new, model, sol.residual)?;
+                let kept = chi2_new < 0.9 * chi2_1;
                 reasons.push(format!(
-                    "{} refitted on before a second effect is sought: χ²/n as given {chi2_1:.2} → {chi2_new:.2}",
-                    best.name
+                    "{} refitted on before a second effect is sought: χ²/n as given {chi2_1:.2} → {chi2_new:.2}{}",
+                    best.name,
+                    if kept { "" } else { " (not kept)" }
                 ));
-                if chi2_new >= 0.9 * chi2_1 {
+                if !kept {
                     break;
                 }
                 (chi2_1, evaluator2, r_best, best_model) = (chi2_new, ev_new, r_new, m_new);
@@ -1029,6 +1040,8 @@ pub fn diagnose(
             chi2_named = chi2_1;
             if refined {
                 first_refined = Some(best_model.clone());
+                // what the statements say it explains is then the refined effect's, as given
+                f1 = (1.0 - chi2_1 / chi2_baseline).clamp(0.0, 1.0);
             }
             let to_noise = chi2_1 <= opts.second_round_chi2;
             let clear = left_ratio >= 2.0;

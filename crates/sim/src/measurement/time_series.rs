@@ -199,13 +199,15 @@ pub fn read_from<R: std::io::Read>(
         return Err(table_err(
             path,
             format!(
-                "line {hl}: no `sw_angle_deg` column: the measured steering-wheel angle drives the model"
+                "line {hl}: no `sw_angle_deg` column: the measured steering-wheel angle drives the model (or, with `sw_setpoint_deg`, is compared with the model's)"
             ),
         ));
     }
     let mut time = Vec::new();
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
     let mut masked = Vec::new();
+    // the file line of each data row, for messages about a sample found after reading
+    let mut index_lines: Vec<u64> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
             let line = index.line(e.position());
@@ -259,6 +261,7 @@ pub fn read_from<R: std::io::Read>(
             ));
         }
         time.push(t);
+        index_lines.push(line);
         for (slot, &(k, ch)) in values.iter_mut().zip(&cols) {
             match cell(k)? {
                 Some(v) => slot.push(v),
@@ -275,7 +278,7 @@ pub fn read_from<R: std::io::Read>(
                 }
                 None => {
                     let why = if ch == Channel::SwAngle {
-                        "the steering-wheel angle drives the model and cannot be masked"
+                        "the steering-wheel angle cannot be masked: it drives the model, or with a set point the run's start and its plots against angle"
                     } else if ch == Channel::SwSetpoint {
                         "the rig motor's set point drives the model and cannot be masked"
                     } else {
@@ -335,7 +338,13 @@ pub fn read_from<R: std::io::Read>(
             ));
         }
     }
-    check_angle_speed(path, &time, &values[angle_slot(&cols)])?;
+    let angle = &values[slot_of(&cols, Channel::SwAngle)];
+    check_angle_speed(path, &time, angle, "sw_angle_deg")?;
+    if drive == Channel::SwSetpoint {
+        let setpoint = &values[slot_of(&cols, Channel::SwSetpoint)];
+        check_angle_speed(path, &time, setpoint, "sw_setpoint_deg")?;
+        check_setpoint_follows(path, &index_lines, &time, angle, setpoint)?;
+    }
     Ok(TimeSeries {
         path: path.to_path_buf(),
         time,
@@ -368,11 +377,59 @@ fn blank_whitespace_lines<R: std::io::Read>(
     Ok(out)
 }
 
-/// Position of the driving angle among the columns read.
-fn angle_slot(cols: &[(usize, Channel)]) -> usize {
+/// Position of channel `c` among the columns read (present: checked on the header).
+fn slot_of(cols: &[(usize, Channel)], c: Channel) -> usize {
     cols.iter()
-        .position(|(_, c)| *c == Channel::SwAngle)
+        .position(|(_, x)| *x == c)
         .expect("checked on the header")
+}
+
+/// Widest gap allowed between the set point and the measured angle (deg): `SETPOINT_GAP_DEG`
+/// plus [`SETPOINT_GAP_SHARE`] of the angle's range. A rig motor's position loop lags its set
+/// point by about speed / bandwidth (≈ 5° at 50 rpm and 10 Hz); a set point logged in radians,
+/// with the other sign, an offset or a time shift is far outside.
+const SETPOINT_GAP_DEG: f64 = 2.0;
+/// See [`SETPOINT_GAP_DEG`].
+const SETPOINT_GAP_SHARE: f64 = 0.25;
+
+/// The set point and the measured angle describe one motion: the widest gap between them must
+/// stay within [`SETPOINT_GAP_DEG`] + [`SETPOINT_GAP_SHARE`] × the angle's range.
+fn check_setpoint_follows(
+    path: &Path,
+    lines: &[u64],
+    time: &[f64],
+    angle: &[f64],
+    setpoint: &[f64],
+) -> Result<(), SimError> {
+    let (lo, hi) = angle
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), a| {
+            (l.min(*a), h.max(*a))
+        });
+    let allowed = SETPOINT_GAP_DEG + SETPOINT_GAP_SHARE * (hi - lo);
+    let worst = (0..time.len())
+        .max_by(|&i, &j| {
+            (setpoint[i] - angle[i])
+                .abs()
+                .total_cmp(&(setpoint[j] - angle[j]).abs())
+        })
+        .unwrap_or(0);
+    let gap = (setpoint[worst] - angle[worst]).abs();
+    if gap > allowed {
+        return Err(table_err(
+            path,
+            format!(
+                "line {} (t = {} s): `sw_setpoint_deg` {} is {gap:.3}° from `sw_angle_deg` {}, more than the {allowed:.1}° a rig motor's loop lags its set point on this run ({SETPOINT_GAP_DEG}° + {:.0} % of the angle's {:.1}° range): is the set point in degrees, of the angle's sign and zero, and on the same time base?",
+                lines[worst],
+                time[worst],
+                setpoint[worst],
+                angle[worst],
+                100.0 * SETPOINT_GAP_SHARE,
+                hi - lo
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Fastest wheel speed a rig turns (rad/s), as the bound on `speeds` in a rig file.
@@ -387,7 +444,12 @@ const SPEED_WINDOW: f64 = 0.005;
 /// from below by the angle's range over each window of [`SPEED_WINDOW`] divided by the window
 /// (sliding maximum and minimum, so linear in the samples), which also catches a whole stroke
 /// shorter than the window.
-fn check_angle_speed(path: &Path, time: &[f64], angle_deg: &[f64]) -> Result<(), SimError> {
+fn check_angle_speed(
+    path: &Path,
+    time: &[f64],
+    angle_deg: &[f64],
+    column: &str,
+) -> Result<(), SimError> {
     use std::collections::VecDeque;
     let (mut hi, mut lo): (VecDeque<usize>, VecDeque<usize>) = (VecDeque::new(), VecDeque::new());
     let mut r = 0;
@@ -418,7 +480,7 @@ fn check_angle_speed(path: &Path, time: &[f64], angle_deg: &[f64]) -> Result<(),
             return Err(table_err(
                 path,
                 format!(
-                    "data rows {}–{} (t = {} … {} s): `sw_angle_deg` moves {:.3}° within {} s, at least {:.0} rpm, beyond the {:.0} rpm a rig turns: are the times in seconds and the angle in degrees?",
+                    "data rows {}–{} (t = {} … {} s): `{column}` moves {:.3}° within {} s, at least {:.0} rpm, beyond the {:.0} rpm a rig turns: are the times in seconds and the angle in degrees?",
                     first + 1,
                     last + 1,
                     time[first],
