@@ -500,6 +500,25 @@ fn anchored<'a>(
     Ok((chi2(&r_given), ev, r_given))
 }
 
+/// The baseline and every effect switched on in `m` refitted together in the search of
+/// `evaluator`, from `m`, for a candidate refit's iterations: the model there and the search's
+/// residual.
+fn refit_in_search(
+    evaluator: &Evaluator,
+    m: &Model,
+    opts: &DiagnoseOptions,
+) -> Result<(Model, Vec<f64>), SimError> {
+    let fam = Family {
+        evaluator,
+        model: m,
+        params: parameters::baseline_and_effects(m),
+    };
+    let mut lsq_opts = opts.fit.lsq;
+    lsq_opts.max_iterations = opts.refit_iterations;
+    let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
+    Ok((fam.model_at(&sol.z)?, sol.residual))
+}
+
 /// Candidate `c` switched on at its refitted values, judged on the model as given: that
 /// model, and [`anchored`]'s χ²/n, re-anchored evaluator and residual there.
 fn refitted_as_given<'a>(
@@ -970,17 +989,8 @@ pub fn diagnose(
             let mut refined = false;
             if chi2_1 > opts.second_round_chi2 && chi2_1 > 2.0 * chi2_1_search {
                 for _ in 0..opts.reanchor_refits {
-                    let fam = Family {
-                        evaluator: &evaluator2,
-                        model: &best_model,
-                        params: parameters::baseline_and_effects(&best_model),
-                    };
-                    let mut lsq_opts = opts.fit.lsq;
-                    lsq_opts.max_iterations = opts.refit_iterations;
-                    let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
-                    let m_new = fam.model_at(&sol.z)?;
-                    let (chi2_new, ev_new, r_new) =
-                        anchored(&evaluator2, &m_new, model, sol.residual)?;
+                    let (m_new, r_search) = refit_in_search(&evaluator2, &best_model, &opts)?;
+                    let (chi2_new, ev_new, r_new) = anchored(&evaluator2, &m_new, model, r_search)?;
                     let kept = chi2_new < 0.9 * chi2_1;
                     reasons.push(format!(
                         "{} refitted in the search anchored on the model as given: χ²/n as given {chi2_1:.2} → {chi2_new:.2}{}",
@@ -1006,25 +1016,17 @@ pub fn diagnose(
                 if chi2_1 <= opts.second_round_chi2 {
                     break;
                 }
-                let fam = Family {
-                    evaluator: &evaluator2,
-                    model: &best_model,
-                    params: parameters::baseline_and_effects(&best_model),
-                };
-                let mut lsq_opts = opts.fit.lsq;
-                lsq_opts.max_iterations = opts.refit_iterations;
-                let sol = lsq::solve(&fam, vec![0.0; fam.params.len()], lsq_opts)?;
-                if chi2(&sol.residual) >= 0.9 * chi2(&r_best) {
+                let (m_new, r_search) = refit_in_search(&evaluator2, &best_model, &opts)?;
+                if chi2(&r_search) >= 0.9 * chi2(&r_best) {
                     reasons.push(format!(
                         "{} refitted on before a second effect is sought: χ²/n {:.2} → {:.2} in the search, less than 10 % (not kept)",
                         best.name,
                         chi2(&r_best),
-                        chi2(&sol.residual)
+                        chi2(&r_search)
                     ));
                     break;
                 }
-                let m_new = fam.model_at(&sol.z)?;
-                let (chi2_new, ev_new, r_new) = anchored(&evaluator2, &m_new, model, sol.residual)?;
+                let (chi2_new, ev_new, r_new) = anchored(&evaluator2, &m_new, model, r_search)?;
                 let kept = chi2_new < 0.9 * chi2_1;
                 reasons.push(format!(
                     "{} refitted on before a second effect is sought: χ²/n as given {chi2_1:.2} → {chi2_new:.2}{}",
