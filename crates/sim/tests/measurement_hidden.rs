@@ -228,6 +228,31 @@ fn one_hidden_effect_drawn_from_the_seed_is_found_and_fitted() {
     check_named_and_fitted(&o, &[effect]);
 }
 
+// Measured 2026-12-24 13:45 UTC: 31 s; seed 20261213 draws compliance: named alone (high), fit
+// 0.3296 -> 0.0098 N·m (0.98× the noise). Other seeds (HYDROSTEER_SEED): 20261214 backlash
+// 0.1020 -> 0.0099 (high), 20261215 flow torque on the short campaign 0.1118 -> 0.0149 (high;
+// 1.49× the noise, a thin margin), 20261217 pressure friction 0.2482 -> 0.0101 (medium).
+/// The same draw with the rig motor's set point logged (and, for an effect the quick campaign
+/// cannot show, the short campaign's four runs: [`showing_with_setpoint`]).
+#[test]
+fn one_hidden_effect_drawn_from_the_seed_with_the_rigs_set_point_is_found_and_fitted() {
+    let rig = rig();
+    let lib = library();
+    let s = seed();
+    let effect = lib[(s % lib.len() as u64) as usize];
+    let spec = showing_with_setpoint(&rig, effect, s);
+    let o = hidden_in(
+        &rig,
+        &[effect],
+        s,
+        true,
+        None,
+        spec,
+        DiagnoseOptions::default(),
+    );
+    check_named_and_fitted(&o, &[effect]);
+}
+
 /// Whether `o` passes `check_named_and_fitted`, printed on one line under `tag`: the loops
 /// over effects and pairs report every case before failing.
 fn passes(tag: &str, o: &Outcome, effects: &[&str]) -> bool {
