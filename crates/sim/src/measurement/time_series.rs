@@ -58,11 +58,7 @@ impl TimeSeries {
     /// The channel that drives the model: the rig motor's set point if the run logged it,
     /// otherwise the measured angle.
     pub fn drive(&self) -> Channel {
-        if self.channels.contains_key(&Channel::SwSetpoint) {
-            Channel::SwSetpoint
-        } else {
-            Channel::SwAngle
-        }
+        drive_among(self.channels.keys().copied())
     }
 
     /// Output channels present (everything but the driving one).
@@ -303,11 +299,7 @@ pub fn read_from<R: std::io::Read>(
         ));
     }
     // with the rig motor's set point driving the model, the measured angle is an output
-    let drive = if cols.iter().any(|(_, c)| *c == Channel::SwSetpoint) {
-        Channel::SwSetpoint
-    } else {
-        Channel::SwAngle
-    };
+    let drive = drive_among(cols.iter().map(|(_, c)| *c));
     let outputs: Vec<(usize, Channel)> = cols
         .iter()
         .enumerate()
@@ -375,6 +367,16 @@ fn blank_whitespace_lines<R: std::io::Read>(
         }
     }
     Ok(out)
+}
+
+/// The channel that drives the model among `channels`: the set point if present, otherwise
+/// the measured angle.
+fn drive_among(mut channels: impl Iterator<Item = Channel>) -> Channel {
+    if channels.any(|c| c == Channel::SwSetpoint) {
+        Channel::SwSetpoint
+    } else {
+        Channel::SwAngle
+    }
 }
 
 /// Position of channel `c` among the columns read (present: checked on the header).
