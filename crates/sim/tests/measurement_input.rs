@@ -459,6 +459,50 @@ fn a_relative_torque_uncertainty_weights_each_row_by_its_mean() {
     assert!(load("0.01 N·m").is_ok());
 }
 
+/// A summary's fit criterion is the sum of squares unless "worst row" is asked; anything else
+/// is an error that names the key and the two choices.
+#[test]
+fn a_summary_criterion_is_read_or_refused_by_name() {
+    use hydrosteer_sim::measurement::campaign::RowCriterion;
+    let dir = tempfile::tempdir().unwrap();
+    let rig = common::repo().join("sim/campaigns/short_rig.toml");
+    std::fs::write(
+        dir.path().join("t.csv"),
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,1.5,0.75\n",
+    )
+    .unwrap();
+    let load = |criterion: &str| {
+        let c = dir.path().join("c.toml");
+        std::fs::write(
+            &c,
+            format!(
+                "rig = {:?}\n[[summary]]\ntable = \"t.csv\"\ntorque_uncertainty = \"1 %\"\n{criterion}",
+                rig.to_string_lossy()
+            ),
+        )
+        .unwrap();
+        Campaign::load(&c)
+    };
+    let criterion = |text: &str| load(text).unwrap().summaries[0].criterion;
+    assert_eq!(criterion(""), RowCriterion::SumOfSquares);
+    assert_eq!(
+        criterion("criterion = \"sum of squares\"\n"),
+        RowCriterion::SumOfSquares
+    );
+    assert_eq!(
+        criterion("criterion = \"worst row\"\n"),
+        RowCriterion::WorstRow
+    );
+    let e = load("criterion = \"minimax\"\n").unwrap_err().to_string();
+    assert!(
+        e.contains("summary[0].criterion")
+            && e.contains("minimax")
+            && e.contains("sum of squares")
+            && e.contains("worst row"),
+        "{e}"
+    );
+}
+
 /// A solver failure in a campaign names the run (its CSV, or the summary table's line and
 /// condition) and the trial model's free parameters, besides the time and the state: a fit's
 /// trial values are in no file, and the time alone does not say which of the runs failed.

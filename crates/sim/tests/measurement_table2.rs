@@ -1,7 +1,8 @@
 //! Paper Table 2 as a campaign: the calibrated, symmetric baseline matches the mean of the
 //! clockwise and anticlockwise torques but not their split; `diagnose` points at the
 //! direction-dependent spring asymmetry; after `fit --with spring_asymmetry` the clockwise and
-//! anticlockwise torques each match Table 2 within 3 %. Runs the shipped campaign
+//! anticlockwise torques each match Table 2 within 3 %, the rows fitted for their largest
+//! error as the campaign asks (`criterion = "worst row"`). Runs the shipped campaign
 //! (sim/campaigns/table2.toml) on the paper's rig, one revolution each way: a shorter stroke
 //! is not the same experiment (with 90° strokes the baseline's 50 rpm mean is 1.353 N·m
 //! instead of 1.472, because the stroke ends before the pressures settle, and the fit then
@@ -36,11 +37,20 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
     rows
 }
 
+/// Measured 2026-12-24 with the shipped campaign's `criterion = "worst row"`: CW/CCW after
+/// the fit −0.79/+2.65 % (1 rpm), −2.45/−2.00 % (10 rpm), +2.64/−2.68 % (20 rpm),
+/// −1.35/+0.54 % (50 rpm); diagnose 41.7 s, fit 134.7 s (136 evaluations). With the sum of
+/// squares the same fit left 20 rpm clockwise at +3.1 % (the smallest measured split of the
+/// four, 0.411 N·m, which neither an offset nor a stiffness ratio follows;
+/// docs/measurement.md).
 #[test]
-#[ignore = "fails, measured 2026-12-23 19:15 UTC on the shipped baseline.toml, rotary_valve.csv and table2.toml (rows weighed by 1 % of each mean): 122 s on a loaded machine (diagnose 50.9 s, fit 69.8 s); baseline misses the split (CW -19.7..-13.4 %, CCW +18.3..+33.7 %), diagnose names spring_asymmetry first (medium, 99.0 % explained, chi2/n 3.99 left); after the fit CW/CCW errors are -0.5/+2.6 % (1 rpm), -2.1/-1.8 % (10 rpm), +3.1/-2.3 % (20 rpm), -0.7/+1.3 % (50 rpm): 20 rpm CW misses 3 % (+3.09 % here, +3.12 % in steer fit; +3.12 % here on 2026-12-24 with the fit's second start, fit 82 s); the measured split at 20 rpm (0.411 N·m) is the smallest of the four and neither an offset nor a stiffness ratio follows it, nor a leaf-spring rate 15 % softer or stiffer, nor a column Coulomb speed of 0.03 or 0.1 rad/s (docs/measurement.md)"]
 fn table2_split_needs_spring_asymmetry_and_fits_within_3_percent() {
     assert!(common::real_tables(), "areas/ tables missing (README)");
     let c = Campaign::load(&common::repo().join("sim/campaigns/table2.toml")).unwrap();
+    assert_eq!(
+        c.summaries[0].criterion,
+        hydrosteer_sim::measurement::campaign::RowCriterion::WorstRow
+    );
     let model = c.rig.model.clone();
     let before = split_errors(&c, &model);
     println!("baseline CW/CCW errors (%): {before:?}");

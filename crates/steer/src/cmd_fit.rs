@@ -6,10 +6,11 @@
 
 use std::path::{Path, PathBuf};
 
-use hydrosteer_sim::measurement::campaign::Campaign;
+use hydrosteer_sim::measurement::campaign::{Campaign, RowCriterion};
 use hydrosteer_sim::measurement::compare::names;
 use hydrosteer_sim::measurement::errors::error_table;
 use hydrosteer_sim::measurement::fit::{FitOptions, fit};
+use hydrosteer_sim::measurement::residuals::{Item, Label};
 use hydrosteer_sim::model::Model;
 use hydrosteer_sim::output::write_text_atomic;
 
@@ -109,6 +110,16 @@ pub fn write_model(source: &Path, fitted: &Model, dest: &Path) -> Result<(), Str
     Ok(())
 }
 
+/// Largest |model / measured − 1| (%) over the rows of summary table `s` in `simulated`.
+fn worst_row_percent(labels: &[Label], simulated: &[f64], s: usize) -> f64 {
+    labels
+        .iter()
+        .zip(simulated)
+        .filter(|(l, _)| matches!(l.item, Item::Row(k, _) if k == s))
+        .map(|(l, v)| 100.0 * (v.abs() / l.measured.abs() - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Execute the command.
 pub fn run(args: Args) -> Result<(), String> {
     if args.with.is_empty() {
@@ -181,10 +192,28 @@ pub fn run(args: Args) -> Result<(), String> {
                 .collect::<Vec<_>>(),
         )
     };
+    // how each summary table's rows were fitted, and their largest error before and after
+    let tables: Vec<serde_json::Value> = campaign
+        .summaries
+        .iter()
+        .enumerate()
+        .map(|(s, t)| {
+            serde_json::json!({
+                "summary": t.name,
+                "criterion": match t.criterion {
+                    RowCriterion::SumOfSquares => "sum of squares",
+                    RowCriterion::WorstRow => "worst row",
+                },
+                "worst_row_error_before_percent": worst_row_percent(&f.labels, &f.before, s),
+                "worst_row_error_after_percent": worst_row_percent(&f.labels, &f.after, s),
+            })
+        })
+        .collect();
     let json = serde_json::json!({
         "model": args.model.display().to_string(),
         "campaign": campaign.path.display().to_string(),
         "runs": crate::cmd_compare::setups_json(&campaign),
+        "summaries": tables,
         "with": args.with,
         "parameters": f.parameters.iter().map(fitted_json).collect::<Vec<_>>(),
         "criteria": {
@@ -235,6 +264,19 @@ pub fn run(args: Args) -> Result<(), String> {
                 .find(|x| x.group == "all" && x.channel == b.channel)
                 .map_or(a.rms, |x| x.rms),
             b.channel.unit()
+        );
+    }
+    for t in &tables {
+        note!(
+            "steer: {}: rows fitted by their {}; largest error of a row {:.2} % → {:.2} %",
+            t["summary"].as_str().unwrap_or_default(),
+            t["criterion"].as_str().unwrap_or_default(),
+            t["worst_row_error_before_percent"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            t["worst_row_error_after_percent"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
         );
     }
     for w in &warnings {

@@ -95,6 +95,18 @@ fn compare_and_fit_on_table2_write_their_outputs() {
             < json["criteria"]["before"]["weighted_rss"].as_f64().unwrap()
     );
     assert_eq!(json["runs"][0]["simulated_as"]["setup"], "rig", "{json}");
+    // the table's criterion (the default here) and its largest row error, which falls
+    let table = &json["summaries"][0];
+    assert_eq!(table["criterion"], "sum of squares", "{table}");
+    let worst = |k: &str| table[k].as_f64().unwrap();
+    assert!(
+        worst("worst_row_error_after_percent") < worst("worst_row_error_before_percent"),
+        "{table}"
+    );
+    assert!(
+        err.contains("table2: rows fitted by their sum of squares; largest error of a row"),
+        "{err}"
+    );
 }
 
 #[test]

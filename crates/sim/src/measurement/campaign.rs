@@ -25,6 +25,7 @@
 //! [[summary]]                    # a summary table (paper Table 2 style)
 //! table = "table2.csv"
 //! torque_uncertainty = "0.01 N·m"  # 1 σ of each mean torque, or a share of each: "1 %"
+//! criterion = "sum of squares"   # optional: how `fit` weighs the rows, or "worst row"
 //! ```
 //!
 //! A campaign of vehicle runs only may leave out `rig`: its default model is then the
@@ -80,6 +81,7 @@ struct RawSummary {
     table: String,
     name: Option<String>,
     torque_uncertainty: Option<Quantity>,
+    criterion: Option<String>,
     supply_flow: Option<Quantity>,
     missing: Option<String>,
     held_out: Option<bool>,
@@ -177,6 +179,34 @@ impl TorqueUncertainty {
     }
 }
 
+/// What `fit` makes small over a summary table's rows (diagnose ranks by χ² whatever this is).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowCriterion {
+    /// The sum of the squared weighted errors (least squares: errors drawn from a normal
+    /// distribution of the stated σ).
+    SumOfSquares,
+    /// The largest weighted error (a Chebyshev fit: errors bounded, every row judged against
+    /// the same tolerance, as a relative criterion judges a table).
+    WorstRow,
+}
+
+impl RowCriterion {
+    fn read(text: &Option<String>, file: &Path, key: &str) -> Result<Self, SimError> {
+        match text.as_deref().map(str::trim) {
+            None | Some("sum of squares") => Ok(RowCriterion::SumOfSquares),
+            Some("worst row") => Ok(RowCriterion::WorstRow),
+            Some(other) => Err(SimError::value(
+                file,
+                key,
+                format!(
+                    "`{other}` is not a criterion: write \"sum of squares\" (least squares, the \
+                     default) or \"worst row\" (the largest error of a row made small)"
+                ),
+            )),
+        }
+    }
+}
+
 /// One summary table with its setup.
 #[derive(Debug, Clone)]
 pub struct Summary {
@@ -186,6 +216,8 @@ pub struct Summary {
     pub table: SummaryTable,
     /// 1 σ of each mean torque.
     pub torque_uncertainty: TorqueUncertainty,
+    /// What `fit` makes small over the rows.
+    pub criterion: RowCriterion,
     /// Pump flow (m³/s), if stated.
     pub supply_flow: Option<f64>,
     /// Kept out of fits.
@@ -552,6 +584,7 @@ impl Campaign {
                 name,
                 table,
                 torque_uncertainty,
+                criterion: RowCriterion::read(&s.criterion, f, &key("criterion"))?,
                 supply_flow: flow(&s.supply_flow, key("supply_flow"))?,
                 held_out: s.held_out.unwrap_or(false),
             });

@@ -9,14 +9,19 @@
 //! campaign marks runs `held_out`, the error on those runs, which the fit never sees.
 //! Samples of a time series are not independent, so n overstates the evidence: the BIC
 //! difference is a guide, the held-out error the test.
+//!
+//! A summary table whose campaign entry asks for `criterion = "worst row"` is fitted for its
+//! largest weighted error instead of its sum of squares: the solver sees each of its rows'
+//! residuals r as sign(r)·|r|^(p/2), so that it makes Σ|r|^p small ([`WORST_ROW_POWER`]);
+//! the reported criteria and uncertainties are those of r itself at the solution.
 
 use crate::error::SimError;
-use crate::measurement::campaign::Campaign;
+use crate::measurement::campaign::{Campaign, RowCriterion};
 use crate::measurement::channel::Channel;
 use crate::measurement::errors::rms;
 use crate::measurement::lsq::{self, Options, Residuals};
 use crate::measurement::parameters::{self, Free};
-use crate::measurement::residuals::Evaluator;
+use crate::measurement::residuals::{Evaluator, Item};
 use crate::model::Model;
 
 /// Fit settings.
@@ -119,6 +124,83 @@ pub struct FitResult {
     pub iterations: u64,
     /// Model evaluations (each one simulates every fitted run).
     pub evaluations: usize,
+}
+
+/// The norm p of a "worst row" summary table's rows: the minimiser of Σ|r|^p over n rows has
+/// a largest |r| within n^(1/p) of the least one possible (8 rows: within 14 %; in practice
+/// the largest errors come out nearly equal, as a Chebyshev fit's do). Larger p is closer and
+/// harder for the solver: the objective's curvature grows as |r|^(p−2).
+pub const WORST_ROW_POWER: f64 = 16.0;
+
+/// Which entries of `evaluator`'s residual belong to a summary table fitted for its worst row.
+fn worst_row_entries(evaluator: &Evaluator) -> Vec<bool> {
+    evaluator
+        .labels
+        .iter()
+        .map(|l| match l.item {
+            Item::Row(s, _) => evaluator.campaign.summaries[s].criterion == RowCriterion::WorstRow,
+            Item::Run(_) => false,
+        })
+        .collect()
+}
+
+/// A residual function as the solver sees it: the entries marked `worst` raised to
+/// sign(r)·|r|^(p/2) ([`WORST_ROW_POWER`]), the others as they are.
+struct Judged<'r, R: Residuals> {
+    inner: &'r R,
+    worst: &'r [bool],
+}
+
+impl<R: Residuals> Judged<'_, R> {
+    fn raise(&self, r: &mut [f64]) {
+        for (x, w) in r.iter_mut().zip(self.worst) {
+            if *w {
+                *x = x.signum() * x.abs().powf(WORST_ROW_POWER / 2.0);
+            }
+        }
+    }
+
+    /// The residual itself from what the solver saw.
+    fn lower(&self, r: &mut [f64]) {
+        for (x, w) in r.iter_mut().zip(self.worst) {
+            if *w {
+                *x = x.signum() * x.abs().powf(2.0 / WORST_ROW_POWER);
+            }
+        }
+    }
+
+    fn raises(&self) -> bool {
+        self.worst.iter().any(|w| *w)
+    }
+}
+
+impl<R: Residuals> Residuals for Judged<'_, R> {
+    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+        let mut r = self.inner.evaluate(points)?;
+        for v in &mut r {
+            self.raise(v);
+        }
+        Ok(r)
+    }
+
+    fn bounds(&self) -> Option<Vec<(f64, f64)>> {
+        self.inner.bounds()
+    }
+
+    // a raised entry is not affine in anything
+    fn affine_column(&self, k: usize) -> Option<Vec<f64>> {
+        if self.raises() {
+            None
+        } else {
+            self.inner.affine_column(k)
+        }
+    }
+
+    fn learn_column(&self, k: usize, column: &[f64]) {
+        if !self.raises() {
+            self.inner.learn_column(k, column);
+        }
+    }
 }
 
 /// Residuals of a model family on a campaign: z ↦ model(start + z · scale).
@@ -341,6 +423,20 @@ pub fn fit(
         let polished = solve_recentred(&evaluator, &family, &sol.z, opts)?;
         lsq::keep_better(&mut sol, polished, cost);
     }
+    let worst = worst_row_entries(&evaluator);
+    let judged = Judged {
+        inner: &family,
+        worst: &worst,
+    };
+    if judged.raises() {
+        // from the least-squares point, where the worst rows are already near their least:
+        // from the starts themselves it took 251 evaluations on Table 2 instead of 79 + 74
+        let mut raised = lsq::solve(&judged, sol.z.clone(), opts.lsq)?;
+        judged.lower(&mut raised.residual);
+        raised.iterations += sol.iterations;
+        raised.evaluations += sol.evaluations;
+        sol = raised;
+    }
     let (residual, cols) = lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.lsq.fd_step)?;
     let parameters = uncertainties(&params, &sol.z, &residual, &cols);
     let fitted = family.model_at(&sol.z)?;
@@ -449,4 +545,73 @@ fn solve_recentred(
         .map(|(v, p)| (v - p.value) / p.scale)
         .collect();
     Ok(sol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A constant c against the data 0, 0, 0, 3: r = c − y.
+    struct Constant;
+
+    impl Residuals for Constant {
+        fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, SimError> {
+            Ok(points
+                .iter()
+                .map(|z| [0.0, 0.0, 0.0, 3.0].iter().map(|y| z[0] - y).collect())
+                .collect())
+        }
+    }
+
+    /// Least squares puts c at the mean, 0.75 (largest error 2.25); the worst-row criterion,
+    /// from there, at the minimiser of 3c^p + (3 − c)^p, c = 3 / (1 + 3^(1/(p−1))) = 1.4451
+    /// for p = 16 (largest error 1.555, within 4^(1/p) of the Chebyshev fit's 1.5). The
+    /// forward-difference Jacobian of |r|^(p/2) is biased by O(step), and so is the point the
+    /// solver stops at (measured: 1.4426 with the default step 0.05); a step 10× finer comes
+    /// 10× closer.
+    #[test]
+    fn worst_rows_are_fitted_for_the_norm_p_from_the_least_squares_point() {
+        let p = WORST_ROW_POWER;
+        let expected = 3.0 / (1.0 + 3f64.powf(1.0 / (p - 1.0)));
+        let worst = [true; 4];
+        let judged = Judged {
+            inner: &Constant,
+            worst: &worst,
+        };
+        let solve = |fd_step: f64| {
+            let opts = Options {
+                fd_step,
+                ..Options::default()
+            };
+            let ls = lsq::solve(&Constant, vec![0.0], opts).unwrap();
+            assert!((ls.z[0] - 0.75).abs() < 1e-6, "{:?}", ls.z);
+            lsq::solve(&judged, ls.z.clone(), opts).unwrap()
+        };
+        let coarse = solve(Options::default().fd_step);
+        let fine = solve(Options::default().fd_step / 10.0);
+        let (e_coarse, e_fine) = ((coarse.z[0] - expected).abs(), (fine.z[0] - expected).abs());
+        assert!(e_coarse < 5e-3, "{} against {expected}", coarse.z[0]);
+        assert!(e_fine < e_coarse / 5.0, "{e_fine} against {e_coarse}");
+        let mut sol = coarse;
+        // what is reported is the residual itself
+        judged.lower(&mut sol.residual);
+        for (r, y) in sol.residual.iter().zip([0.0, 0.0, 0.0, 3.0]) {
+            assert!((r - (sol.z[0] - y)).abs() < 1e-9, "{r}");
+        }
+        let largest = sol.residual.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(
+            largest < 1.5 * 4f64.powf(1.0 / p) && largest < 2.25,
+            "{largest}"
+        );
+        // entries not marked are left as they are
+        let none = [false; 4];
+        let plain = Judged {
+            inner: &Constant,
+            worst: &none,
+        };
+        assert_eq!(
+            plain.evaluate(&[vec![1.0]]).unwrap(),
+            Constant.evaluate(&[vec![1.0]]).unwrap()
+        );
+    }
 }
