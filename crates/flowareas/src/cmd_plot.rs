@@ -109,17 +109,32 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
             path.display()
         ));
     }
-    let area_cols: Vec<(usize, String)> = headers
-        .iter()
-        .enumerate()
-        .filter_map(|(i, h)| h.strip_suffix("_area_mm2").map(|n| (i, n.to_string())))
-        .collect();
+    // each connection's area column and its hydraulic-diameter column, found by name: a
+    // table edited by hand may not keep flowareas' area, perimeter, diameter order
+    let mut area_cols: Vec<(usize, usize, String)> = Vec::new();
+    for (i, h) in headers.iter().enumerate() {
+        let Some(name) = h.trim().strip_suffix("_area_mm2") else {
+            continue;
+        };
+        let wanted = format!("{name}_dh_mm");
+        let Some(d) = headers.iter().position(|c| c.trim() == wanted) else {
+            return Err(format!(
+                "{}:1: column {} has no {wanted} beside it: write the table again with \
+                 flowareas (it writes area, perimeter and hydraulic diameter per connection)",
+                path.display(),
+                h.trim()
+            ));
+        };
+        area_cols.push((i, d, name.to_string()));
+    }
     if area_cols.is_empty() {
         return Err(format!("{}: no *_area_mm2 column", path.display()));
     }
+    // check_table has read every field as a finite number: a failure here is a bug
+    let index = LineIndex::new(text.as_bytes(), None);
     let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); area_cols.len()];
     let mut dh: Vec<Vec<(f64, f64)>> = vec![Vec::new(); area_cols.len()];
-    for (line, rec) in reader.records().enumerate() {
+    for rec in reader.records() {
         let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
         let num = |i: usize| -> Result<f64, String> {
             rec.get(i)
@@ -128,15 +143,15 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
                     format!(
                         "{}:{}: column {} is not a number",
                         path.display(),
-                        line + 2,
+                        index.line(rec.position()),
                         i + 1
                     )
                 })
         };
         let x = num(0)?;
-        for (k, (i, _)) in area_cols.iter().enumerate() {
+        for (k, (i, d, _)) in area_cols.iter().enumerate() {
             series[k].push((x, num(*i)?));
-            dh[k].push((x, num(*i + 2)?));
+            dh[k].push((x, num(*d)?));
         }
     }
     let stem = path
@@ -154,7 +169,7 @@ fn plot_valve(path: &Path, text: &str, out: &Path) -> Result<(), String> {
         "hydraulic diameter (mm)",
     );
     let mut drawn = 0;
-    for (k, (_, name)) in area_cols.iter().enumerate() {
+    for (k, (_, _, name)) in area_cols.iter().enumerate() {
         if series[k].iter().any(|p| p.1 > 0.0) {
             chart = chart.line(name.clone(), series[k].clone());
             dchart = dchart.line(name.clone(), dh[k].clone());

@@ -175,6 +175,12 @@ fn plot_checks_the_table_first_and_creates_nothing_on_failure() {
             good.replace("0.5", "0").replace("1.0,4", "0,4"),
             vec!["every flow area is 0"],
         ),
+        // a hand-edited table whose area column lost its diameter column beside it: the
+        // diameter is found by name, not taken from whatever column comes two to the right
+        (
+            good.replace("P-LG_dh_mm", "P-RG_area_mm2"),
+            vec![":1:", "P-LG_area_mm2 has no P-LG_dh_mm"],
+        ),
     ];
     for (i, (text, needles)) in cases.iter().enumerate() {
         let csv = dir.path().join(format!("table_{i}.csv"));
