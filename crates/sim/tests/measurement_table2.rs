@@ -38,11 +38,12 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
 }
 
 /// Measured 2026-12-24 with the shipped campaign's `criterion = "worst row"`: CW/CCW after
-/// the fit −0.79/+2.65 % (1 rpm), −2.45/−2.00 % (10 rpm), +2.64/−2.68 % (20 rpm),
-/// −1.35/+0.54 % (50 rpm); diagnose 41.7 s, fit 134.7 s (136 evaluations). With the sum of
-/// squares the same fit left 20 rpm clockwise at +3.1 % (the smallest measured split of the
-/// four, 0.411 N·m, which neither an offset nor a stiffness ratio follows;
-/// docs/measurement.md).
+/// the fit −0.81/+2.64 % (1 rpm), −2.47/−2.00 % (10 rpm), +2.63/−2.72 % (20 rpm),
+/// −1.34/+0.53 % (50 rpm); diagnose 40.3 s, fit 154.0 s; 195 s in all. The margin to 3 % is
+/// 0.3 points, and the norm's end depends on where it starts (2.50 % from the fit's starts,
+/// before the table's scale s was introduced). With the sum of squares the same fit left 20
+/// rpm clockwise at +3.1 % (the smallest measured split of the four, 0.411 N·m, which neither
+/// an offset nor a stiffness ratio follows; docs/measurement.md).
 #[test]
 fn table2_split_needs_spring_asymmetry_and_fits_within_3_percent() {
     assert!(common::real_tables(), "areas/ tables missing (README)");

@@ -198,14 +198,21 @@ pub fn run(args: Args) -> Result<(), String> {
         .iter()
         .enumerate()
         .map(|(s, t)| {
+            // a held-out table is not among the fitted items (its error is in held_out_*)
+            let fitted = f
+                .labels
+                .iter()
+                .any(|l| matches!(l.item, Item::Row(k, _) if k == s));
+            let percent = |sim: &[f64]| fitted.then(|| worst_row_percent(&f.labels, sim, s));
             serde_json::json!({
                 "summary": t.name,
                 "criterion": match t.criterion {
                     RowCriterion::SumOfSquares => "sum of squares",
                     RowCriterion::WorstRow => "worst row",
                 },
-                "worst_row_error_before_percent": worst_row_percent(&f.labels, &f.before, s),
-                "worst_row_error_after_percent": worst_row_percent(&f.labels, &f.after, s),
+                "held_out": t.held_out,
+                "worst_row_error_before_percent": percent(&f.before),
+                "worst_row_error_after_percent": percent(&f.after),
             })
         })
         .collect();
@@ -267,17 +274,21 @@ pub fn run(args: Args) -> Result<(), String> {
         );
     }
     for t in &tables {
-        note!(
-            "steer: {}: rows fitted by their {}; largest error of a row {:.2} % → {:.2} %",
-            t["summary"].as_str().unwrap_or_default(),
-            t["criterion"].as_str().unwrap_or_default(),
-            t["worst_row_error_before_percent"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-            t["worst_row_error_after_percent"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-        );
+        let name = t["summary"].as_str().unwrap_or_default();
+        let how = if t["criterion"] == "worst row" {
+            "for its largest weighted error (norm 16)"
+        } else {
+            "for its sum of squared weighted errors"
+        };
+        match (
+            t["worst_row_error_before_percent"].as_f64(),
+            t["worst_row_error_after_percent"].as_f64(),
+        ) {
+            (Some(b), Some(a)) => note!(
+                "steer: {name}: fitted {how}; largest relative error of a mean {b:.2} % → {a:.2} %"
+            ),
+            _ => note!("steer: {name}: held out, not fitted"),
+        }
     }
     for w in &warnings {
         note!("steer: warning: {w}");

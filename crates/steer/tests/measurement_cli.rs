@@ -104,7 +104,60 @@ fn compare_and_fit_on_table2_write_their_outputs() {
         "{table}"
     );
     assert!(
-        err.contains("table2: rows fitted by their sum of squares; largest error of a row"),
+        err.contains(
+            "table2: fitted for its sum of squared weighted errors; largest relative error of a mean"
+        ),
+        "{err}"
+    );
+}
+
+/// The same Table 2 fit on the short-stroke rig with the rows weighed by 1 % of each mean,
+/// for the sum of squares and then for the worst row: the second's largest relative error
+/// is no larger (with relative σ the largest weighted error is the largest relative one).
+#[test]
+fn fit_for_the_worst_row_leaves_no_larger_a_worst_row() {
+    if !repo().join("areas/rotary_valve.csv").is_file() {
+        panic!("areas/ tables missing: generate them with flowareas (README)");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let c = table2_campaign(dir.path());
+    let text = std::fs::read_to_string(&c)
+        .unwrap()
+        .replace("\"0.01 N·m\"", "\"1 %\"");
+    let model = repo().join("sim/models/baseline.toml");
+    let worst = |criterion: &str| {
+        let file = dir
+            .path()
+            .join(format!("{}.toml", criterion.replace(' ', "_")));
+        std::fs::write(&file, format!("{text}criterion = {criterion:?}\n")).unwrap();
+        let out = dir.path().join(criterion.replace(' ', "_"));
+        let o = steer(&[
+            "fit",
+            file.to_str().unwrap(),
+            "--model",
+            model.to_str().unwrap(),
+            "--with",
+            "spring_asymmetry",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+        let table = json["summaries"][0].clone();
+        assert_eq!(table["criterion"], criterion, "{table}");
+        (
+            table["worst_row_error_after_percent"].as_f64().unwrap(),
+            err,
+        )
+    };
+    let (squares, _) = worst("sum of squares");
+    let (rows, err) = worst("worst row");
+    println!("largest relative error: sum of squares {squares:.3} %, worst row {rows:.3} %");
+    assert!(rows <= squares, "{rows} against {squares}");
+    assert!(
+        err.contains("fitted for its largest weighted error (norm 16)"),
         "{err}"
     );
 }

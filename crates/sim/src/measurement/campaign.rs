@@ -185,7 +185,8 @@ pub enum RowCriterion {
     /// The sum of the squared weighted errors (least squares: errors drawn from a normal
     /// distribution of the stated σ).
     SumOfSquares,
-    /// The largest weighted error (a Chebyshev fit: errors bounded, every row judged against
+    /// The largest weighted error of an entry (a row's clockwise or anticlockwise mean): a
+    /// Chebyshev fit, approximated by the norm 16 (errors bounded, every entry judged against
     /// the same tolerance, as a relative criterion judges a table).
     WorstRow,
 }

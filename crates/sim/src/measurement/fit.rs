@@ -10,10 +10,14 @@
 //! Samples of a time series are not independent, so n overstates the evidence: the BIC
 //! difference is a guide, the held-out error the test.
 //!
-//! A summary table whose campaign entry asks for `criterion = "worst row"` is fitted for its
-//! largest weighted error instead of its sum of squares: the solver sees each of its rows'
-//! residuals r as sign(r)·|r|^(p/2), so that it makes Σ|r|^p small ([`WORST_ROW_POWER`]);
-//! the reported criteria and uncertainties are those of r itself at the solution.
+//! A summary table whose campaign entry asks for `criterion = "worst row"` is fitted, after the
+//! least-squares fit and from its point, for its largest weighted error instead of its sum of
+//! squares: the solver sees each of the table's entries r as s·sign(r)·|r/s|^(p/2), s the
+//! table's largest |r| at the least-squares point, so that it makes Σ|r|^p small
+//! ([`WORST_ROW_POWER`]) while the table weighs about as much as one entry of size s does in
+//! least squares. The end is kept only if its largest |r| is smaller. The reported criteria
+//! and uncertainties are the least-squares formulas evaluated on r itself there, which is not
+//! the least-squares point: an approximation, and the RSS is larger than least squares'.
 
 use crate::error::SimError;
 use crate::measurement::campaign::{Campaign, RowCriterion};
@@ -126,51 +130,68 @@ pub struct FitResult {
     pub evaluations: usize,
 }
 
-/// The norm p of a "worst row" summary table's rows: the minimiser of Σ|r|^p over n rows has
-/// a largest |r| within n^(1/p) of the least one possible (8 rows: within 14 %; in practice
+/// The norm p of a "worst row" summary table's entries (a row's clockwise and anticlockwise
+/// means): the minimiser of Σ|r|^p over n entries has a largest |r| within n^(1/p) of the
+/// least one possible (Table 2's 4 rows, 8 entries: within 14 %; in practice
 /// the largest errors come out nearly equal, as a Chebyshev fit's do). Larger p is closer and
 /// harder for the solver: the objective's curvature grows as |r|^(p−2).
 pub const WORST_ROW_POWER: f64 = 16.0;
 
-/// Which entries of `evaluator`'s residual belong to a summary table fitted for its worst row.
-fn worst_row_entries(evaluator: &Evaluator) -> Vec<bool> {
-    evaluator
-        .labels
-        .iter()
-        .map(|l| match l.item {
-            Item::Row(s, _) => evaluator.campaign.summaries[s].criterion == RowCriterion::WorstRow,
-            Item::Run(_) => false,
-        })
+/// For each entry of `evaluator`'s residual `r`: the scale s of its summary table if that table
+/// is fitted for its worst row (the table's largest |r| here), else `None`.
+fn worst_row_scales(evaluator: &Evaluator, r: &[f64]) -> Vec<Option<f64>> {
+    let table = |k: usize| match evaluator.labels[k].item {
+        Item::Row(s, _) if evaluator.campaign.summaries[s].criterion == RowCriterion::WorstRow => {
+            Some(s)
+        }
+        _ => None,
+    };
+    let mut largest = vec![0.0f64; evaluator.campaign.summaries.len()];
+    for (k, x) in r.iter().enumerate() {
+        if let Some(s) = table(k) {
+            largest[s] = largest[s].max(x.abs());
+        }
+    }
+    (0..r.len())
+        .map(|k| table(k).map(|s| largest[s].max(f64::MIN_POSITIVE)))
         .collect()
 }
 
-/// A residual function as the solver sees it: the entries marked `worst` raised to
-/// sign(r)·|r|^(p/2) ([`WORST_ROW_POWER`]), the others as they are.
+/// Largest |r| over the entries with a scale.
+fn largest_scaled(r: &[f64], scales: &[Option<f64>]) -> f64 {
+    r.iter()
+        .zip(scales)
+        .filter(|(_, s)| s.is_some())
+        .fold(0.0, |m, (x, _)| m.max(x.abs()))
+}
+
+/// A residual function as the solver sees it: each entry with a scale s raised to
+/// s·sign(r)·|r/s|^(p/2) ([`WORST_ROW_POWER`]), the others as they are.
 struct Judged<'r, R: Residuals> {
     inner: &'r R,
-    worst: &'r [bool],
+    scales: &'r [Option<f64>],
 }
 
 impl<R: Residuals> Judged<'_, R> {
     fn raise(&self, r: &mut [f64]) {
-        for (x, w) in r.iter_mut().zip(self.worst) {
-            if *w {
-                *x = x.signum() * x.abs().powf(WORST_ROW_POWER / 2.0);
+        for (x, s) in r.iter_mut().zip(self.scales) {
+            if let Some(s) = s {
+                *x = s * x.signum() * (x.abs() / s).powf(WORST_ROW_POWER / 2.0);
             }
         }
     }
 
     /// The residual itself from what the solver saw.
     fn lower(&self, r: &mut [f64]) {
-        for (x, w) in r.iter_mut().zip(self.worst) {
-            if *w {
-                *x = x.signum() * x.abs().powf(2.0 / WORST_ROW_POWER);
+        for (x, s) in r.iter_mut().zip(self.scales) {
+            if let Some(s) = s {
+                *x = s * x.signum() * (x.abs() / s).powf(2.0 / WORST_ROW_POWER);
             }
         }
     }
 
     fn raises(&self) -> bool {
-        self.worst.iter().any(|w| *w)
+        self.scales.iter().any(Option::is_some)
     }
 }
 
@@ -423,19 +444,25 @@ pub fn fit(
         let polished = solve_recentred(&evaluator, &family, &sol.z, opts)?;
         lsq::keep_better(&mut sol, polished, cost);
     }
-    let worst = worst_row_entries(&evaluator);
+    let scales = worst_row_scales(&evaluator, &sol.residual);
     let judged = Judged {
         inner: &family,
-        worst: &worst,
+        scales: &scales,
     };
     if judged.raises() {
-        // from the least-squares point, where the worst rows are already near their least:
-        // from the starts themselves it took 251 evaluations on Table 2 instead of 79 + 74
+        // from the least-squares point, where the worst rows are already near their least
+        // (from the starts themselves the norm took 251 evaluations on Table 2 and came to
+        // 2.50 %; from the least-squares point 57 more, 2.69 %)
         let mut raised = lsq::solve(&judged, sol.z.clone(), opts.lsq)?;
         judged.lower(&mut raised.residual);
         raised.iterations += sol.iterations;
         raised.evaluations += sol.evaluations;
-        sol = raised;
+        if largest_scaled(&raised.residual, &scales) < largest_scaled(&sol.residual, &scales) {
+            sol = raised;
+        } else {
+            sol.iterations = raised.iterations;
+            sol.evaluations = raised.evaluations;
+        }
     }
     let (residual, cols) = lsq::jacobian(&family, &sol.z, Some(&sol.residual), opts.lsq.fd_step)?;
     let parameters = uncertainties(&params, &sol.z, &residual, &cols);
@@ -573,10 +600,11 @@ mod tests {
     fn worst_rows_are_fitted_for_the_norm_p_from_the_least_squares_point() {
         let p = WORST_ROW_POWER;
         let expected = 3.0 / (1.0 + 3f64.powf(1.0 / (p - 1.0)));
-        let worst = [true; 4];
+        // the scale does not move the minimiser
+        let scales = [Some(2.25); 4];
         let judged = Judged {
             inner: &Constant,
-            worst: &worst,
+            scales: &scales,
         };
         let solve = |fd_step: f64| {
             let opts = Options {
@@ -604,10 +632,10 @@ mod tests {
             "{largest}"
         );
         // entries not marked are left as they are
-        let none = [false; 4];
+        let none = [None; 4];
         let plain = Judged {
             inner: &Constant,
-            worst: &none,
+            scales: &none,
         };
         assert_eq!(
             plain.evaluate(&[vec![1.0]]).unwrap(),
