@@ -28,6 +28,20 @@ fn table2_campaign(dir: &Path) -> PathBuf {
     c
 }
 
+/// `steer fit CAMPAIGN --model MODEL --with spring_asymmetry --out OUT`.
+fn fit_spring_asymmetry(campaign: &Path, model: &Path, out: &Path) -> std::process::Output {
+    steer(&[
+        "fit",
+        campaign.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--with",
+        "spring_asymmetry",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn compare_and_fit_on_table2_write_their_outputs() {
     if !repo().join("areas/rotary_valve.csv").is_file() {
@@ -66,16 +80,7 @@ fn compare_and_fit_on_table2_write_their_outputs() {
         "{table}"
     );
     let out = dir.path().join("fit");
-    let o = steer(&[
-        "fit",
-        c.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-        "--with",
-        "spring_asymmetry",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = fit_spring_asymmetry(&c, &model, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     // every fitted parameter is reported with its uncertainty or why it has none, never NaN
@@ -131,16 +136,7 @@ fn fit_for_the_worst_row_leaves_no_larger_a_worst_row() {
             .join(format!("{}.toml", criterion.replace(' ', "_")));
         std::fs::write(&file, format!("{text}criterion = {criterion:?}\n")).unwrap();
         let out = dir.path().join(criterion.replace(' ', "_"));
-        let o = steer(&[
-            "fit",
-            file.to_str().unwrap(),
-            "--model",
-            model.to_str().unwrap(),
-            "--with",
-            "spring_asymmetry",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = fit_spring_asymmetry(&file, &model, &out);
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(o.status.success(), "{err}");
         let json: serde_json::Value =
