@@ -452,7 +452,7 @@ pub fn fit(
     if judged.raises() {
         // from the least-squares point, where the worst rows are already near their least
         // (from the starts themselves the norm took 251 evaluations on Table 2 and came to
-        // 2.50 %; from the least-squares point 57 more, 2.69 %)
+        // 2.50 %; from the least-squares point 58 more, 2.69 %)
         let mut raised = lsq::solve(&judged, sol.z.clone(), opts.lsq)?;
         judged.lower(&mut raised.residual);
         raised.iterations += sol.iterations;
