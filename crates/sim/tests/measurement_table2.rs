@@ -37,11 +37,11 @@ fn split_errors(c: &Campaign, model: &Model) -> Vec<(f64, f64)> {
     rows
 }
 
-/// Measured 2026-12-24 with the shipped campaign's `criterion = "worst row"`: CW/CCW after
-/// the fit −0.81/+2.64 % (1 rpm), −2.47/−2.00 % (10 rpm), +2.63/−2.72 % (20 rpm),
-/// −1.34/+0.53 % (50 rpm); diagnose 40.3 s, fit 154.0 s; 195 s in all. The margin to 3 % is
-/// 0.3 points, and the norm's end depends on where it starts (2.50 % from the fit's starts,
-/// before the table's scale s was introduced). With the sum of squares the same fit left 20
+/// Measured 2026-12-24 with the shipped campaign's `criterion = "worst row"` and the chain
+/// rule's Jacobian for it: CW/CCW after the fit −0.67/+2.23 % (1 rpm), −2.38/−2.14 % (10 rpm),
+/// +2.41/−2.28 % (20 rpm), −2.19/+2.17 % (50 rpm); diagnose 42.2 s, fit 116.7 s; 160 s in all.
+/// The margin to 3 % is 0.6 points (0.3 with differences of the raised entries, which ended
+/// at 2.72 %). With the sum of squares the same fit left 20
 /// rpm clockwise at +3.1 % (the smallest measured split of the four, 0.411 N·m, which neither
 /// an offset nor a stiffness ratio follows; docs/measurement.md).
 #[test]

@@ -222,6 +222,23 @@ impl<R: Residuals> Residuals for Judged<'_, R> {
             self.inner.learn_column(k, column);
         }
     }
+
+    // the chain rule: the inner residual differenced, times the raise's slope
+    // (p/2)·|ρ/s|^(p/2 − 1) at the point; a difference of the raised entries themselves is
+    // biased by O(step) through |ρ|^(p/2)'s curvature, which moved the end of Table 2's fit
+    fn difference_column(&self, r0: &[f64], rk: &[f64], step: f64) -> Vec<f64> {
+        let (mut rho0, mut rhok) = (r0.to_vec(), rk.to_vec());
+        self.lower(&mut rho0);
+        self.lower(&mut rhok);
+        let half = WORST_ROW_POWER / 2.0;
+        let mut col = self.inner.difference_column(&rho0, &rhok, step);
+        for ((c, rho), s) in col.iter_mut().zip(&rho0).zip(self.scales) {
+            if let Some(s) = s {
+                *c *= half * (rho / s).abs().powf(half - 1.0);
+            }
+        }
+        col
+    }
 }
 
 /// Residuals of a model family on a campaign: z ↦ model(start + z · scale).
@@ -451,8 +468,9 @@ pub fn fit(
     };
     if judged.raises() {
         // from the least-squares point, where the worst rows are already near their least
-        // (from the starts themselves the norm took 251 evaluations on Table 2 and came to
-        // 2.50 %; from the least-squares point 58 more, 2.69 %)
+        // (on Table 2, with differences of the raised entries: from the starts themselves 251
+        // evaluations and 2.50 %, from the least-squares point 58 more and 2.69 %; with the
+        // chain rule's Jacobian from the least-squares point, 83 more and 2.40 %)
         let mut raised = lsq::solve(&judged, sol.z.clone(), opts.lsq)?;
         judged.lower(&mut raised.residual);
         raised.iterations += sol.iterations;
@@ -593,9 +611,8 @@ mod tests {
     /// Least squares puts c at the mean, 0.75 (largest error 2.25); the worst-row criterion,
     /// from there, at the minimiser of 3c^p + (3 − c)^p, c = 3 / (1 + 3^(1/(p−1))) = 1.4451
     /// for p = 16 (largest error 1.555, within 4^(1/p) of the Chebyshev fit's 1.5). The
-    /// forward-difference Jacobian of |r|^(p/2) is biased by O(step), and so is the point the
-    /// solver stops at (measured: 1.4426 with the default step 0.05); a step 10× finer comes
-    /// 10× closer.
+    /// Jacobian is the chain rule's (the inner residual differenced), so the end is the same
+    /// for any difference step and comes to the minimiser as the stopping tolerance tightens.
     #[test]
     fn worst_rows_are_fitted_for_the_norm_p_from_the_least_squares_point() {
         let p = WORST_ROW_POWER;
@@ -606,20 +623,45 @@ mod tests {
             inner: &Constant,
             scales: &scales,
         };
-        let solve = |fd_step: f64| {
+        let solve = |fd_step: f64, tolerance: f64| {
             let opts = Options {
                 fd_step,
+                tolerance,
                 ..Options::default()
             };
             let ls = lsq::solve(&Constant, vec![0.0], opts).unwrap();
             assert!((ls.z[0] - 0.75).abs() < 1e-6, "{:?}", ls.z);
             lsq::solve(&judged, ls.z.clone(), opts).unwrap()
         };
-        let coarse = solve(Options::default().fd_step);
-        let fine = solve(Options::default().fd_step / 10.0);
-        let (e_coarse, e_fine) = ((coarse.z[0] - expected).abs(), (fine.z[0] - expected).abs());
+        let d = Options::default();
+        // the column at c = 0.75 is the raise's slope 8·|r/s|^7 exactly (r affine in c)
+        let at = |c: f64| judged.evaluate(&[vec![c]]).unwrap().remove(0);
+        let col = judged.difference_column(&at(0.75), &at(0.75 + d.fd_step), d.fd_step);
+        for (c, y) in col.iter().zip([0.0, 0.0, 0.0, 3.0]) {
+            let slope = p / 2.0 * ((0.75 - y) / 2.25f64).abs().powf(p / 2.0 - 1.0);
+            assert!((c - slope).abs() < 1e-9 * slope.max(1.0), "{c} against {slope}");
+        }
+        let coarse = solve(d.fd_step, d.tolerance);
+        let fine = solve(d.fd_step / 10.0, d.tolerance);
+        let tight = solve(d.fd_step, 1e-4 * d.tolerance);
+        let e = |s: &lsq::Solution| (s.z[0] - expected).abs();
+        let e_coarse = e(&coarse);
         assert!(e_coarse < 5e-3, "{} against {expected}", coarse.z[0]);
-        assert!(e_fine < e_coarse / 5.0, "{e_fine} against {e_coarse}");
+        // the inner residual is affine, so its difference is exact at any step: the end does
+        // not depend on the step (a difference of the raised entries stopped at 1.4426 with the
+        // step 0.05 and 10× closer with 0.005)
+        assert!(
+            (coarse.z[0] - fine.z[0]).abs() < 1e-9,
+            "{} against {}",
+            coarse.z[0],
+            fine.z[0]
+        );
+        // what is left is the stopping tolerance's (measured 1.8e-3 at 1e-3, 2.1e-6 at 1e-7)
+        assert!(
+            e(&tight) < 1e-5 && e(&tight) < e_coarse / 100.0,
+            "{} against {expected}",
+            tight.z[0]
+        );
         let mut sol = coarse;
         // what is reported is the residual itself
         judged.lower(&mut sol.residual);

@@ -4,12 +4,14 @@
 //!
 //! Unknowns are normalised, z = (value − start) / scale, so every direction has a step of
 //! order one. The Jacobian is a forward difference of step `fd_step` in z (a backward one at an
-//! upper bound), every perturbed point evaluated in one parallel batch; the point the solver
-//! already holds is not evaluated again, nor a column the problem knows to be constant
-//! ([`Residuals::affine_column`]: the baseline's column friction on time series). A small
-//! ridge (extra residuals √ridge · z) keeps JᵀJ invertible when a parameter has no visible
-//! effect (a magnitude at zero on a bound, an effect the data do not excite). Bounds are kept by projecting every point the solver asks
-//! for onto them, so beyond a bound the cost is flat and the trust region turns back.
+//! upper bound; for a residual that maps another one, the chain rule's difference,
+//! [`Residuals::difference_column`]), every perturbed point evaluated in one parallel batch;
+//! the point the solver already holds is not evaluated again, nor a column the problem knows
+//! to be constant ([`Residuals::affine_column`]: the baseline's column friction on time
+//! series). A small ridge (extra residuals √ridge · z) keeps JᵀJ invertible when a parameter
+//! has no visible effect (a magnitude at zero on a bound, an effect the data do not excite).
+//! Bounds are kept by projecting every point the solver asks for onto them, so beyond a bound
+//! the cost is flat and the trust region turns back.
 //!
 //! Why Levenberg–Marquardt and not plain Gauss–Newton: the effects are strongly nonlinear in
 //! their magnitudes (backlash, stiction, compliance), so a full Gauss–Newton step often
@@ -54,6 +56,15 @@ pub trait Residuals: Sync {
     /// [`Residuals::affine_column`] to answer from next time; ignored unless the residual is
     /// affine in that unknown.
     fn learn_column(&self, _k: usize, _column: &[f64]) {}
+
+    /// The difference column of an unknown from the residual `r0` at a point and `rk` at the
+    /// point moved by `step` along it: (rk − r0) / step. A residual that is a smooth map of
+    /// another one, r = g(ρ), may difference ρ and multiply by g′(ρ) at the point instead (the
+    /// chain rule): the plain difference of g(ρ) is off by step · g″ as well as by ρ's own
+    /// curvature, and for a steep g (a raised power) that bias moves where the solver stops.
+    fn difference_column(&self, r0: &[f64], rk: &[f64], step: f64) -> Vec<f64> {
+        rk.iter().zip(r0).map(|(a, b)| (a - b) / step).collect()
+    }
 }
 
 /// Difference columns at `z` with a step `steps[k]` per unknown, every perturbed point in one
@@ -88,11 +99,7 @@ fn difference_columns<R: Residuals>(
         None => r.remove(0),
     };
     for (&k, rk) in todo.iter().zip(&r) {
-        let col: Vec<f64> = rk
-            .iter()
-            .zip(&r0)
-            .map(|(a, b)| (a - b) / steps[k])
-            .collect();
+        let col = problem.difference_column(&r0, rk, steps[k]);
         problem.learn_column(k, &col);
         cols[k] = Some(col);
     }
