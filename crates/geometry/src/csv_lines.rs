@@ -58,9 +58,44 @@ impl<'a> LineIndex<'a> {
     }
 }
 
+/// `text` with every line that holds no value emptied: a line of spaces, tabs and commas only
+/// (a spreadsheet writes `,,,` for a row it saved without cells, often several at the end of an
+/// export). Its line end stays, so line numbers do not move; the csv reader then skips it as
+/// it skips an empty line.
+pub fn blank_empty_rows(text: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(text.len());
+    for line in text.split_inclusive(|b| *b == b'\n') {
+        let body = line.strip_suffix(b"\n").unwrap_or(line);
+        let body = body.strip_suffix(b"\r").unwrap_or(body);
+        if !body.is_empty() && body.iter().all(|b| matches!(b, b' ' | b'\t' | b',')) {
+            out.extend_from_slice(&line[body.len()..]);
+        } else {
+            out.extend_from_slice(line);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rows_without_values_are_emptied_and_keep_their_line_ends() {
+        let text = b"a,b\r\n1,2\n,,\r\n \t\n, ,\n3,\n\"\",\n,,";
+        let out = blank_empty_rows(text);
+        assert_eq!(out, b"a,b\r\n1,2\n\r\n\n\n3,\n\"\",\n".to_vec());
+        // the records that are left keep their lines
+        let index = LineIndex::new(&out, None);
+        let mut rdr = csv::ReaderBuilder::new()
+            .flexible(true)
+            .from_reader(&out[..]);
+        let lines: Vec<u64> = rdr
+            .records()
+            .map(|r| index.line(r.unwrap().position()))
+            .collect();
+        assert_eq!(lines, [2, 6, 7]);
+    }
 
     #[test]
     fn records_after_blank_and_comment_lines_get_the_editors_line() {

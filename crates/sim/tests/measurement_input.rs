@@ -586,6 +586,26 @@ fn other_separators_trailing_commas_and_whitespace_lines() {
     let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Error).unwrap();
     assert_eq!(ts.time.len(), 3);
     assert_eq!(ts.outputs(), vec![Channel::SwTorque]);
+    // rows a spreadsheet saved without cells (`,,,`, often many at the end of an export) are
+    // skipped like blank lines, and a later error still names the editor's line
+    let csv =
+        "time_s,sw_angle_deg,sw_torque_Nm\n0,0,0.1\n,,\n0.01,0.1,0.2\n, ,\t\n0.02,0.2,0.3\n,,\n,,";
+    let ts = read_from(csv.as_bytes(), Path::new("runs/a.csv"), Missing::Error).unwrap();
+    assert_eq!(ts.time.len(), 3);
+    let e = err(
+        "time_s,sw_angle_deg,sw_torque_Nm\n0,0,0.1\n,,\n,,\n0.01,0.1,x\n0.02,0.2,0.3\n",
+        Missing::Error,
+    );
+    assert!(e.contains("line 5, column 3"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.csv");
+    std::fs::write(
+        &p,
+        "speed_rpm,relief_bar,torque_cw_Nm,torque_ccw_Nm\n10,100,1.3,1.2\n,,,\n,,,\n",
+    )
+    .unwrap();
+    let table = summary_table::read(&p, Missing::Error).unwrap();
+    assert_eq!(table.rows.len(), 1);
     // but a value under the empty header cell is named
     let csv = "time_s,sw_angle_deg,sw_torque_Nm,\n0,0,0.1,\n0.01,0.1,0.2,7\n0.02,0.2,0.3,\n";
     let e = err(csv, Missing::Error);

@@ -639,7 +639,10 @@ mod tests {
         let col = judged.difference_column(&at(0.75), &at(0.75 + d.fd_step), d.fd_step);
         for (c, y) in col.iter().zip([0.0, 0.0, 0.0, 3.0]) {
             let slope = p / 2.0 * ((0.75 - y) / 2.25f64).abs().powf(p / 2.0 - 1.0);
-            assert!((c - slope).abs() < 1e-9 * slope.max(1.0), "{c} against {slope}");
+            assert!(
+                (c - slope).abs() < 1e-9 * slope.max(1.0),
+                "{c} against {slope}"
+            );
         }
         let coarse = solve(d.fd_step, d.tolerance);
         let fine = solve(d.fd_step / 10.0, d.tolerance);

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::measurement::time_series::Missing;
-use hydrosteer_geometry::csv_lines::LineIndex;
+use hydrosteer_geometry::csv_lines::{LineIndex, blank_empty_rows};
 
 /// One condition.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,6 +51,8 @@ pub fn read(path: &Path, missing: Missing) -> Result<SummaryTable, SimError> {
         path: path.to_path_buf(),
         source: e,
     })?;
+    // rows without values (`,,,`, blanks) are skipped as blank lines, line numbers kept
+    let bytes = blank_empty_rows(&bytes);
     let index = LineIndex::new(&bytes, Some(b'#'));
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 use crate::measurement::channel::{Channel, NameError, known_columns};
-use hydrosteer_geometry::csv_lines::LineIndex;
+use hydrosteer_geometry::csv_lines::{LineIndex, blank_empty_rows};
 
 /// What to do with an empty or `NaN` cell of an output channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -94,7 +94,14 @@ pub fn read_from<R: std::io::Read>(
     path: &Path,
     missing: Missing,
 ) -> Result<TimeSeries, SimError> {
-    let bytes = blank_whitespace_lines(reader, path)?;
+    let mut reader = reader;
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).map_err(|e| SimError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    // rows without values (`,,,`, blanks) are skipped as blank lines, line numbers kept
+    let bytes = blank_empty_rows(&bytes);
     let index = LineIndex::new(&bytes, Some(b'#'));
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
@@ -343,30 +350,6 @@ pub fn read_from<R: std::io::Read>(
         channels: cols.iter().map(|(_, c)| *c).zip(values).collect(),
         masked,
     })
-}
-
-/// The whole input with each line of only spaces and tabs made empty, so that it is skipped
-/// like a blank line (and the line numbers stay those of the file).
-fn blank_whitespace_lines<R: std::io::Read>(
-    mut reader: R,
-    path: &Path,
-) -> Result<Vec<u8>, SimError> {
-    let mut bytes = Vec::new();
-    reader.read_to_end(&mut bytes).map_err(|e| SimError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let mut out = Vec::with_capacity(bytes.len());
-    for line in bytes.split_inclusive(|b| *b == b'\n') {
-        let body = line.strip_suffix(b"\n").unwrap_or(line);
-        let body = body.strip_suffix(b"\r").unwrap_or(body);
-        if !body.is_empty() && body.iter().all(|b| *b == b' ' || *b == b'\t') {
-            out.extend_from_slice(&line[body.len()..]);
-        } else {
-            out.extend_from_slice(line);
-        }
-    }
-    Ok(out)
 }
 
 /// The channel that drives the model among `channels`: the set point if present, otherwise
