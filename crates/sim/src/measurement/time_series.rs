@@ -90,11 +90,10 @@ pub fn read(path: &Path, missing: Missing) -> Result<TimeSeries, SimError> {
 
 /// [`read`] from any reader; `path` names the source in errors.
 pub fn read_from<R: std::io::Read>(
-    reader: R,
+    mut reader: R,
     path: &Path,
     missing: Missing,
 ) -> Result<TimeSeries, SimError> {
-    let mut reader = reader;
     let mut bytes = Vec::new();
     reader.read_to_end(&mut bytes).map_err(|e| SimError::Io {
         path: path.to_path_buf(),
